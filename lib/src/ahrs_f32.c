@@ -52,6 +52,7 @@ void ahrs_f32_init(ahrs_f32_t *f, const ahrs_f32_settings_t *sp, imuq_gyro_range
     integrate_f32_init(&f->att, id);
     f->bias.x = f->bias.y = f->bias.z = 0.0f;
     f->accel_g.x = f->accel_g.y = f->accel_g.z = 0.0f;
+    f->corr.x = f->corr.y = f->corr.z = 0.0f;
     for (i = 0; i < 3; i++) { f->cal_sum[i] = 0.0f; f->cal_min[i] = 0.0f; f->cal_max[i] = 0.0f; }
     f->cal_n = 0;
     f->startup_left = f->recovery_left = f->reject_time = f->rest_time = 0;
@@ -73,10 +74,10 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
 {
     const ahrs_f32_settings_t *s = &f->s;
     float w[3], corr[3] = {0.0f, 0.0f, 0.0f}, a2 = 0.0f;
+    vec3_f32_t rate;
     float lo = 1.0f - s->accel_tolerance, hi = 1.0f + s->accel_tolerance;
     float rlo = 1.0f - s->rest_accel_tolerance, rhi = 1.0f + s->rest_accel_tolerance;
     int accept = 0, fast, i;
-    vec3_f32_t rate;
 
     if (dt_us > s->dt_max_us) {
         dt_us = s->dt_max_us;
@@ -117,6 +118,12 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
         f->flags = fl;
         return fl;
     }
+    /* predict: the gyro (plus the previous sample's correction) carries the attitude to this sample's instant, so
+     * the accelerometer is compared with the attitude of the same time */
+    rate.x = w[0] + f->corr.x;
+    rate.y = w[1] + f->corr.y;
+    rate.z = w[2] + f->corr.z;
+    integrate_f32_step(&f->att, rate, dt_us);
     fast = (fl & (AHRS_FLAG_STARTUP | AHRS_FLAG_RECOVERING)) != 0;
     if (accept) {
         quat_f32_t q = f->att.q;
@@ -160,18 +167,20 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
     fl &= ~AHRS_FLAG_AT_REST;
     if (f->rest_time >= s->rest_time_us && f->rest_time != 0) {
         fl |= AHRS_FLAG_AT_REST;
-        if (s->rest_tau_us != 0 && !fast) {
-            float k = (float)dt_us / (float)s->rest_tau_us;
+        if (s->rest_tau_us != 0) {
+            /* the mean of the rest so far while it is shorter than rest_tau_us, then a time constant */
+            uint32_t span = f->rest_time - s->rest_time_us + dt_us;
+            float k = (float)dt_us / (float)(span < s->rest_tau_us ? span : s->rest_tau_us);
             if (k > 1.0f) k = 1.0f;
             f->bias.x += k * w[0];
             f->bias.y += k * w[1];
             f->bias.z += k * w[2];
         }
     }
-    rate.x = w[0] + corr[0];
-    rate.y = w[1] + corr[1];
-    rate.z = w[2] + corr[2];
-    integrate_f32_step(&f->att, rate, dt_us);
+    /* correct: applied over the next sample's interval */
+    f->corr.x = corr[0];
+    f->corr.y = corr[1];
+    f->corr.z = corr[2];
 
     if (fl & AHRS_FLAG_STARTUP) {
         if (f->startup_left > dt_us) f->startup_left -= dt_us; else { f->startup_left = 0; fl &= ~AHRS_FLAG_STARTUP; }

@@ -66,11 +66,13 @@ void ahrs_q16_init(ahrs_q16_t *f, const ahrs_q16_settings_t *sp, imuq_gyro_range
     f->recovery_after_us = sp->recovery_after_us;
     f->recovery_us = sp->recovery_us;
     f->rest_time_us = sp->rest_time_us;
+    f->rest_tau_us = sp->rest_tau_us;
     f->dt_max_us = sp->dt_max_us == 0 ? 1u
                    : (sp->dt_max_us > INTEGRATE_Q16_MAX_DT_US ? INTEGRATE_Q16_MAX_DT_US : sp->dt_max_us);
     f->gyro_scale = imuq_gyro_scale(gyro_range);
     for (i = 0; i < 3; i++) {
         f->bias31[i] = 0;
+        f->corr25[i] = 0;
         f->accel_q14[i] = 0;
         f->cal_sum[i] = 0;
         f->cal_min[i] = 0;
@@ -166,6 +168,12 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
         f->flags = fl;
         return fl;
     }
+    /* predict: the gyro (plus the previous sample's correction) carries the attitude to this sample's instant, so
+     * the accelerometer is compared with the attitude of the same time */
+    rate.x = w[0] + f->corr25[0];
+    rate.y = w[1] + f->corr25[1];
+    rate.z = w[2] + f->corr25[2];
+    integrate_q16_step(&f->att, rate, dt_us);
     fast = (fl & (AHRS_FLAG_STARTUP | AHRS_FLAG_RECOVERING)) != 0;
     if (accept) {
         /* estimated "up" in body axes from the Q15-rounded attitude (16x16 products) */
@@ -218,17 +226,18 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
     fl &= ~AHRS_FLAG_AT_REST;
     if (f->rest_time >= f->rest_time_us && f->rest_time != 0) {
         fl |= AHRS_FLAG_AT_REST;
-        if (f->rest_k_us != 0 && !fast) {
-            uint64_t k64 = fx_umul64(f->rest_k_us, dt_us);
+        if (f->rest_k_us != 0) {
+            /* the mean of the rest so far while it is shorter than rest_tau_us, then a time constant */
+            uint32_t span = f->rest_time - f->rest_time_us + dt_us;
+            uint32_t rk = span < f->rest_tau_us ? 0x80000000u / span : f->rest_k_us;
+            uint64_t k64 = fx_umul64(rk, dt_us);
             int32_t k = k64 > 0x7FFFFFFFu ? 0x7FFFFFFF : (int32_t)k64;
             for (i = 0; i < 3; i++) f->bias31[i] = fx_sat32((int64_t)f->bias31[i] + fx_mulr(w[i] * 64, k, 31));
         }
     }
 
-    rate.x = w[0] + corr[0];
-    rate.y = w[1] + corr[1];
-    rate.z = w[2] + corr[2];
-    integrate_q16_step(&f->att, rate, dt_us);
+    /* correct: applied over the next sample's interval */
+    for (i = 0; i < 3; i++) f->corr25[i] = corr[i];
 
     if (fl & AHRS_FLAG_STARTUP) {
         if (f->startup_left > dt_us) f->startup_left -= dt_us; else { f->startup_left = 0; fl &= ~AHRS_FLAG_STARTUP; }

@@ -152,6 +152,29 @@ static void test_rest_bias_and_calibration(void **st)
     assert_int_equal(ahrs_q16_get_bias(&f).x, b.x); /* a failed calibration leaves the bias unchanged */
 }
 
+/* At rest the bias is the plain mean of the gyro since the rest began (then a time constant): 100 ms after the
+ * rest is confirmed it already equals the mean of those samples; a 2 s low-pass would still be 95 % off. */
+static void test_rest_bias_is_the_mean_of_the_rest(void **st)
+{
+    ahrs_q16_t f;
+    ahrs_f32_t g;
+    int i;
+    double expect = 40.0 * 250.0 / 32768.0 * 3.14159265358979 / 180.0; /* counts 38/42 alternate: mean 40 */
+    (void)st;
+    ahrs_q16_init(&f, NULL, IMUQ_GYRO_250DPS, IMUQ_ACCEL_2G);
+    ahrs_f32_init(&g, NULL, IMUQ_GYRO_250DPS, IMUQ_ACCEL_2G);
+    for (i = 0; i < 1100; i++) {
+        int16_t c = (int16_t)(i % 2 ? 42 : 38);
+        ahrs_q16_update_raw(&f, sample(0, 0, 16384, c, 0, 0), i == 0 ? 0u : 1000u);
+        ahrs_f32_update_raw(&g, sample(0, 0, 16384, c, 0, 0), i == 0 ? 0u : 1000u);
+    }
+    assert_true(ahrs_q16_get_flags(&f) & AHRS_FLAG_AT_REST);
+    assert_true(ahrs_f32_get_flags(&g) & AHRS_FLAG_AT_REST);
+    /* within 2 % of the mean (one 38/42 sample's weight at n = 100 is 2 counts / 100) */
+    assert_true(fabs(ahrs_q16_get_bias(&f).x / 65536.0 - expect) < 0.02 * expect);
+    assert_true(fabs(ahrs_f32_get_bias(&g).x - expect) < 0.02 * expect);
+}
+
 static void test_f32_nan_inf_never_poison(void **st)
 {
     ahrs_f32_t g;
@@ -201,6 +224,7 @@ int main(void)
         cmocka_unit_test(test_zero_accel_and_dt_outcomes),
         cmocka_unit_test(test_saturated_gyro_recovers),
         cmocka_unit_test(test_rest_bias_and_calibration),
+        cmocka_unit_test(test_rest_bias_is_the_mean_of_the_rest),
         cmocka_unit_test(test_f32_nan_inf_never_poison),
         cmocka_unit_test(test_getters_gravity_linear),
     };

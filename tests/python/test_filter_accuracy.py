@@ -138,8 +138,26 @@ def _run_profile(profile: str, seconds: float, seed: int = 1) -> dict:
             "diff": ev.evaluate(q16 / 65536.0, f32.astype(np.float64))}
 
 
-@pytest.mark.xfail(strict=True, reason="not met yet: inclination RMS 0.86 deg (q16 and f32) on drone 60 s seed 1; "
-                   "linear acceleration inside the 1 g +- 10 % window dominates (0.45..0.95 deg even noise-free)")
+def test_filter_is_exact_on_consistent_data() -> None:
+    """Drone manoeuvres (up to ~1000 deg/s), ideal sensor, no linear acceleration: gyro and accelerometer agree,
+    so the filter must add no error of its own. The accelerometer is compared with the attitude *predicted to the
+    same instant* (gyro step first); comparing it with the previous sample's attitude lags 1 ms (1 deg at
+    1000 deg/s) and cost 0.1 deg RMS here."""
+    s = sim.Simulator("drone", 1000, 20.0, 1, False, 2000, 16)
+    s.motion.accel_sines = []
+    s.motion.bursts = []
+    r = s.next(20_000)
+    raw = np.hstack([r.raw_accel, r.raw_gyro]).astype(np.int16)
+    dt = replay.dt_from_t_us(r.t_us)
+    q16, _ = A.ahrs_q16_run(raw, dt, 2000, 16)
+    f32, _ = A.ahrs_f32_run(raw, dt, 2000, 16)
+    assert ev.evaluate(q16 / 65536.0, r.truth_q)["inclination_rms_deg"] <= 0.01
+    assert ev.evaluate(f32.astype(np.float64), r.truth_q)["inclination_rms_deg"] <= 0.01
+
+
+@pytest.mark.xfail(strict=True, reason="not met: inclination RMS 0.82 deg (q16 and f32) on drone 60 s seed 1; the "
+                   "error budget (docs/FILTER.md): hover linear acceleration 0.66, gyro scale error on flips 0.51, "
+                   "bias learning in flight 0.21 deg")
 def test_drone_profile_inclination() -> None:
     res = _run_profile("drone", 60.0)
     assert res["q16"]["inclination_rms_deg"] <= 0.5

@@ -26,6 +26,7 @@ typedef struct {
     imuq_gyro_range_t gyro_range;
     imuq_accel_range_t accel_range;
     vec3_f32_t bias;         /* rad/s */
+    vec3_f32_t corr;         /* rad/s: accelerometer correction, integrated over the next sample's interval */
     uint32_t startup_left, recovery_left, reject_time, rest_time;
     uint32_t flags;
     vec3_f32_t accel_g;      /* last accelerometer sample, g */

@@ -11,7 +11,7 @@
 /* Flags (ahrs_q16_get_flags / return of update; the same bits in ahrs_f32.h). "sample" flags describe the last
  * update only; the others are states. */
 #define AHRS_FLAG_INITIALISED    0x0001u /* state: attitude set from an accepted accelerometer sample */
-#define AHRS_FLAG_STARTUP        0x0002u /* state: start-up period, fast gain kp_init, no bias learning */
+#define AHRS_FLAG_STARTUP        0x0002u /* state: start-up period, fast gain kp_fast, no integral (ki) learning */
 #define AHRS_FLAG_RECOVERING     0x0004u /* state: after gyro saturation or a long rejection, fast gain */
 #define AHRS_FLAG_AT_REST        0x0008u /* state: still for rest_time_us; bias tracks the gyro */
 #define AHRS_FLAG_CALIBRATING    0x0010u /* state: explicit bias calibration collecting samples */
@@ -43,7 +43,8 @@ typedef struct {
     q16_t rest_rate;         /* |gyro - bias| below this on every axis counts as still, rad/s (default 0.07) */
     q16_t rest_accel_tolerance; /* and |a| within (1 +- this) g (default 0.05) */
     uint32_t rest_time_us;   /* still this long -> at rest (default 1 000 000) */
-    uint32_t rest_tau_us;    /* at rest the bias follows the gyro with this time constant (default 2 000 000) */
+    uint32_t rest_tau_us;    /* at rest the bias is the mean gyro over the rest so far, and once the rest is longer
+                                than this it follows the gyro with this time constant (default 2 000 000) */
     uint32_t dt_max_us;      /* longer dt is clamped to this (default 100 000); at most INTEGRATE_Q16_MAX_DT_US */
 } ahrs_q16_settings_t;
 
@@ -56,13 +57,14 @@ typedef struct {
     uint32_t rest_lo2, rest_hi2;
     int32_t max_err2;                    /* (sin max error)^2, Q30; 0 = off */
     int32_t rest_rate25;
-    uint32_t rest_k_us;                  /* 2^32 / rest_tau_us */
-    uint32_t startup_us, recovery_after_us, recovery_us, rest_time_us, dt_max_us;
+    uint32_t rest_k_us;                  /* 2^31 / rest_tau_us (Q31 per us) */
+    uint32_t startup_us, recovery_after_us, recovery_us, rest_time_us, rest_tau_us, dt_max_us;
     int32_t gyro_scale;
     int32_t accel_mult;                  /* counts -> Q14 g */
     uint32_t lsb_per_g;
     /* dynamic state */
     int32_t bias31[3];                   /* gyro bias, rad/s x 2^31 */
+    int32_t corr25[3];                   /* accelerometer correction (rad/s x 2^25), for the next interval */
     uint32_t startup_left, recovery_left, reject_time, rest_time;
     uint32_t flags;
     int32_t accel_q14[3];                /* last accelerometer sample, g x 2^14 */
