@@ -3,3 +3,9 @@
 bench-filter: $(BUILD)/bench/m0/filter_bench.elf $(BUILD)/bench/m4f/filter_bench.elf $(VENV_STAMP)
 	$(VPY) bench/run_filter_bench.py $(BUILD)
 BENCH_TARGETS += bench-filter
+
+# accuracy error budget of the filter on the drone profile (one error source at a time), docs/FILTER.md
+.PHONY: bench-filter-budget
+bench-filter-budget: $(BUILD)/libimuq.so $(VENV_STAMP)
+	$(VPY) bench/filter_budget.py
+BENCH_TARGETS += bench-filter-budget
