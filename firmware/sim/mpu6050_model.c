@@ -3,6 +3,7 @@
 #include "mpu6050_model.h"
 
 #include "../drivers/mpu6050_regs.h"
+#include "imuq/sensor.h"
 
 #define ONE_Q30 ((int32_t)1 << 30)
 /* round(pi / 360e6 * 2^56): half-angle in rad of 1 mdps over 1 ms, in Q56. */
@@ -119,16 +120,17 @@ static void step_physics(mpu6050_model_t *m)
     }
 }
 
-/* Gyro counts for rate + bias at FS_SEL fs with the datasheet sensitivity (131, 65.5, 32.8, 16.4 LSB per deg/s,
- * as lib/include/imuq/sensor.h): round(mdps * lsb_x10 / 10000), ties away from zero (saturated by the caller). */
+/* Gyro counts for rate + bias at FS_SEL fs with the datasheet sensitivity the library converts with
+ * (imuq_gyro_lsb_per_dps_x10: 131, 65.5, 32.8, 16.4 LSB per deg/s): round(mdps * lsb_x10 / 10000), ties away from
+ * zero (saturated by the caller). */
 static int32_t gyro_counts(int32_t mdps, unsigned fs)
 {
-    static const uint16_t lsb_x10[4] = {1310u, 655u, 328u, 164u};
+    uint32_t lsb_x10 = imuq_gyro_lsb_per_dps_x10((imuq_gyro_range_t)fs);
     uint32_t mag = mdps < 0 ? 0u - (uint32_t)mdps : (uint32_t)mdps;
     if (mag > 3000000u) {
         mag = 3000000u; /* far beyond any range: keeps the product inside 32 bits */
     }
-    mag = (mag * lsb_x10[fs] + 5000u) / 10000u;
+    mag = (mag * lsb_x10 + 5000u) / 10000u;
     return mdps < 0 ? -(int32_t)mag : (int32_t)mag;
 }
 

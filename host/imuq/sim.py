@@ -13,7 +13,7 @@ R(q)^T (a_lin + g z), g = 9.80665 m/s^2, ENU (a device at rest, level, reads +g 
 
 Sensor model (noise=True, SensorModel): per-axis scale error, constant bias plus a random-walk (drifting) bias,
 white noise from the datasheet densities over the Nyquist band, rounding to 16-bit counts at the chosen full-scale
-range (one count = full scale / 32768, as lib/include/imuq/sensor.h) and saturation at -32768..32767; the reported SI values are counts * LSB.
+range (the datasheet sensitivities, as lib/include/imuq/sensor.h) and saturation at -32768..32767; the reported SI values are counts * LSB.
 noise=False: the ideal values unquantised (raw counts are still given, rounded and saturated).
 
 Determinism: numpy Generator streams spawned from the seed, one for the motion schedule (drone manoeuvres) and one
@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import rotation as rot
+from . import telemetry
 
 G = 9.80665
 DEG = math.pi / 180.0
@@ -41,22 +42,21 @@ Z = np.array([0.0, 0.0, 1.0])
 F64 = NDArray[np.float64]
 
 
-# Scale convention (shared with lib/include/imuq/sensor.h and the firmware): one count = full scale / 32768, i.e.
-# 32768/range LSB per deg/s (131.072 .. 16.384: the datasheet's nominal 131, 65.5, 32.8, 16.4 to within 0.1 %, well
-# inside the chip's +-3 % sensitivity tolerance) and 32768/range LSB per g.
-GYRO_LSB_PER_DPS = {r: 32768.0 / r for r in GYRO_RANGES_DPS}
-ACCEL_LSB_PER_G = {r: 32768.0 / r for r in ACCEL_RANGES_G}
+# Scale convention (shared with lib/include/imuq/sensor.h and the firmware): the datasheet's nominal sensitivities,
+# 131, 65.5, 32.8, 16.4 LSB per deg/s and 16384 .. 2048 LSB per g (imuq.telemetry holds the one table).
+GYRO_LSB_PER_DPS = dict(zip(GYRO_RANGES_DPS, telemetry.GYRO_LSB_PER_DPS))
+ACCEL_LSB_PER_G = dict(zip(ACCEL_RANGES_G, telemetry.ACCEL_LSB_PER_G))
 
 
 def gyro_lsb(range_dps: int) -> float:
-    """Gyro resolution in rad/s per count at a full-scale range (exactly range/32768 deg/s)."""
+    """Gyro resolution in rad/s per count at a full-scale range (1 / the datasheet's LSB per deg/s)."""
     if range_dps not in GYRO_RANGES_DPS:
         raise ValueError(f"gyro range must be one of {GYRO_RANGES_DPS} deg/s, got {range_dps}")
-    return range_dps / 32768.0 * DEG
+    return DEG / GYRO_LSB_PER_DPS[range_dps]
 
 
 def accel_lsb(range_g: int) -> float:
-    """Accelerometer resolution in m/s^2 per count at a full-scale range (exactly range/32768 g)."""
+    """Accelerometer resolution in m/s^2 per count at a full-scale range (range/32768 g: a power of two)."""
     if range_g not in ACCEL_RANGES_G:
         raise ValueError(f"accel range must be one of {ACCEL_RANGES_G} g, got {range_g}")
     return G / ACCEL_LSB_PER_G[range_g]

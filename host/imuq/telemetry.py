@@ -4,7 +4,8 @@ from __future__ import annotations
 import math
 from typing import Optional, Tuple
 
-# MPU-6050 sensitivities from the datasheet, index = FS_SEL / AFS_SEL
+# MPU-6050 sensitivities from the datasheet, index = FS_SEL / AFS_SEL: the one table of the host package (imuq.sim
+# uses it; the C library has the same values, lib/include/imuq/sensor.h)
 GYRO_LSB_PER_DPS = (131.0, 65.5, 32.8, 16.4)
 ACCEL_LSB_PER_G = (16384.0, 8192.0, 4096.0, 2048.0)
 G0 = 9.80665

@@ -10,6 +10,12 @@ uint32_t imuq_gyro_range_dps(imuq_gyro_range_t range)
     return 250u << gyro_index(range);
 }
 
+uint32_t imuq_gyro_lsb_per_dps_x10(imuq_gyro_range_t range)
+{
+    static const uint16_t lsb_x10[4] = {1310u, 655u, 328u, 164u};
+    return lsb_x10[gyro_index(range)];
+}
+
 uint32_t imuq_accel_lsb_per_g(imuq_accel_range_t range)
 {
     return 16384u >> accel_index(range);
@@ -17,8 +23,8 @@ uint32_t imuq_accel_lsb_per_g(imuq_accel_range_t range)
 
 int32_t imuq_gyro_scale(imuq_gyro_range_t range)
 {
-    /* round(range_dps * pi/180 * 2^25), computed once offline; checked against exact arithmetic in tests. */
-    static const int32_t scale[4] = {146408829, 292817659, 585635317, 1171270634};
+    /* round(pi/180 / lsb_per_dps * 2^40), computed once offline; checked against exact arithmetic in tests. */
+    static const int32_t scale[4] = {146489298, 292978596, 585063966, 1170127931};
     return scale[gyro_index(range)];
 }
 

@@ -3,9 +3,10 @@
 
 float imuq_gyro_to_rads_f32(int16_t counts, imuq_gyro_range_t range)
 {
-    /* rad/s per count = range_dps * (pi/180) / 32768 */
-    float per = (float)imuq_gyro_range_dps(range) * (0.017453292519943295f / 32768.0f);
-    return (float)counts * per;
+    /* rad/s per count = (pi/180) / (LSB per deg/s), the datasheet sensitivities (sensor.h) */
+    static const float per[4] = {(float)(0.017453292519943295 / 131.0), (float)(0.017453292519943295 / 65.5),
+                                 (float)(0.017453292519943295 / 32.8), (float)(0.017453292519943295 / 16.4)};
+    return (float)counts * per[(unsigned)range <= 3u ? (unsigned)range : 3u];
 }
 
 float imuq_accel_to_ms2_f32(int16_t counts, imuq_accel_range_t range)

@@ -79,9 +79,10 @@ def test_constant_rate_through_replay(dps: float, n: int, rng: int) -> None:
     t = np.arange(n + 1) * 1e-3
     gyro = np.tile(AXIS * dps * DEG, (n + 1, 1))
     counts = replay.quantise(gyro, np.zeros_like(gyro), rng, 16)[:, 3:6].astype(np.float64)
-    fed = counts[0] * (rng / 32768.0) * DEG  # the library's scale convention: full scale / 32768 per count
+    per = DEG / {250: 131.0, 500: 65.5, 1000: 32.8, 2000: 16.4}[rng]  # the datasheet sensitivity (sensor.h)
+    fed = counts[0] * per
     for arith in ("q16", "f32"):
-        q = replay.estimate(t, gyro if arith == "f32" else counts * (rng / 32768.0) * DEG,
+        q = replay.estimate(t, gyro if arith == "f32" else counts * per,
                             np.zeros_like(gyro), arith, "gyro", rng, 16)
         ref = constant_truth(fed if arith == "q16" else AXIS * dps * DEG, n * 1e-3)
         limit = 0.05 if dps > 1 else 0.01
@@ -186,7 +187,8 @@ def test_sensor_scale_is_exact() -> None:
     from fractions import Fraction
     for dps in A.GYRO_RANGES_DPS:
         s = A.gyro_scale(dps)
-        exact = Fraction(dps) * Fraction(math.pi) / 180 * 2 ** 25  # pi as the double: error < 1e-16 relative
+        lsb = {250: Fraction(131), 500: Fraction(131, 2), 1000: Fraction(164, 5), 2000: Fraction(82, 5)}[dps]
+        exact = Fraction(math.pi) / 180 / lsb * 2 ** 40  # pi as the double: error < 1e-16 relative
         assert abs(Fraction(s) - exact) <= Fraction(1, 2) + exact * Fraction(1, 10 ** 15)
         for c in (-32768, -32767, -1, 0, 1, 13, 32767):
             v = A.gyro_to_rate25(c, dps)

@@ -123,9 +123,9 @@ def test_blocks_concatenate_to_one_run() -> None:
         assert np.array_equal(np.concatenate([getattr(p, f) for p in parts]), getattr(whole, f)), f
 
 
-@pytest.mark.parametrize("rng_dps,lsb_per_dps", [(250, 131.072), (500, 65.536), (1000, 32.768), (2000, 16.384)])
-def test_gyro_lsb_is_exact_ratio(rng_dps: int, lsb_per_dps: float) -> None:
-    # one count = full scale / 32768 (the contract of lib/include/imuq/sensor.h)
+@pytest.mark.parametrize("rng_dps,lsb_per_dps", [(250, 131.0), (500, 65.5), (1000, 32.8), (2000, 16.4)])
+def test_gyro_lsb_is_the_datasheet_sensitivity(rng_dps: int, lsb_per_dps: float) -> None:
+    # PS-MPU-6000A rev 3.4 section 6.1 (the contract of lib/include/imuq/sensor.h)
     assert sim.gyro_lsb(rng_dps) == pytest.approx(DEG / lsb_per_dps, rel=1e-15)
 
 

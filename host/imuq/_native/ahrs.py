@@ -63,6 +63,7 @@ def _c() -> ctypes.CDLL:
     f32 = ndpointer(np.float32, flags="C_CONTIGUOUS")
     sigs = {
         "imuq_gyro_range_dps": ([c_int], c_uint32),
+        "imuq_gyro_lsb_per_dps_x10": ([c_int], c_uint32),
         "imuq_accel_lsb_per_g": ([c_int], c_uint32),
         "imuq_gyro_scale": ([c_int], c_int32),
         "imuq_gyro_to_rate25": ([ctypes.c_int16, c_int], c_int32),
@@ -108,8 +109,8 @@ def accel_range_index(g: int) -> int:
 
 
 def gyro_lsb_per_dps(dps: int) -> float:
-    """Counts per deg/s of the range: 32768 / full scale (the library's convention, shared with imuq.sim)."""
-    return 32768.0 / _c().imuq_gyro_range_dps(gyro_range_index(dps))
+    """Counts per deg/s of the range: the datasheet sensitivity the library uses (131 .. 16.4, as imuq.sim)."""
+    return _c().imuq_gyro_lsb_per_dps_x10(gyro_range_index(dps)) / 10.0
 
 
 def accel_lsb_per_g(g: int) -> int:

@@ -13,20 +13,22 @@ typedef struct { int16_t ax, ay, az, gx, gy, gz; } imu_raw_t;
 typedef enum { IMUQ_GYRO_250DPS = 0, IMUQ_GYRO_500DPS = 1, IMUQ_GYRO_1000DPS = 2, IMUQ_GYRO_2000DPS = 3 } imuq_gyro_range_t;
 typedef enum { IMUQ_ACCEL_2G = 0, IMUQ_ACCEL_4G = 1, IMUQ_ACCEL_8G = 2, IMUQ_ACCEL_16G = 3 } imuq_accel_range_t;
 
-/* Scale convention (shared with imuq.sim and the firmware): one count = full scale / 32768, i.e. gyro
- * 250/500/1000/2000 dps / 32768 (the datasheet's nominal 131, 65.5, 32.8, 16.4 LSB per deg/s to within 0.1 %, well
- * inside the chip's +-3 % sensitivity tolerance) and accel 16384, 8192, 4096, 2048 LSB per g, g = 9.80665 m/s^2. */
+/* Scale convention (shared with imuq.sim and the firmware): the datasheet's nominal sensitivities (PS-MPU-6000A
+ * rev 3.4, section 6.1): gyro 131, 65.5, 32.8, 16.4 LSB per deg/s (FS_SEL 0..3: the counts span +-250.1 .. +-1998
+ * deg/s), accel 16384, 8192, 4096, 2048 LSB per g, g = 9.80665 m/s^2. (Full scale / 32768 would be 0.05..0.1 % off
+ * the chip's nominal gain: 0.35 deg on every 360 deg flip at 2000 dps.) */
 #define IMUQ_GRAVITY_MS2 9.80665
-uint32_t imuq_gyro_range_dps(imuq_gyro_range_t range);
+uint32_t imuq_gyro_range_dps(imuq_gyro_range_t range);       /* nominal range: 250, 500, 1000, 2000 */
+uint32_t imuq_gyro_lsb_per_dps_x10(imuq_gyro_range_t range); /* sensitivity x 10: 1310, 655, 328, 164 */
 uint32_t imuq_accel_lsb_per_g(imuq_accel_range_t range);
 
 /* High-precision angular rate of the integer path: "rate25" = rad/s x 2^25 (range +-64 rad/s, resolution
- * 3.0e-8 rad/s = 1.7e-6 deg/s). One gyro count is 4467.9 (250 dps) .. 35743.2 (2000 dps) rate25 LSB, so the
+ * 3.0e-8 rad/s = 1.7e-6 deg/s). One gyro count is 4470.5 (250 dps) .. 35709.5 (2000 dps) rate25 LSB, so the
  * conversion keeps the sensor's full resolution. */
 typedef struct { int32_t x, y, z; } imuq_rate25_t;
 #define IMUQ_RATE25_ONE 33554432 /* 1 rad/s */
 
-/* Scale of the conversion: rad/s per count x 2^40 = range_dps * pi/180 * 2^25, correctly rounded (relative
+/* Scale of the conversion: rad/s per count x 2^40 = (pi/180) / (LSB per deg/s) x 2^40, correctly rounded (relative
  * error < 4e-9). */
 int32_t imuq_gyro_scale(imuq_gyro_range_t range);
 /* counts -> rate25: round(counts * scale / 2^15), ties away from zero; exact to 0.5 LSB. */
