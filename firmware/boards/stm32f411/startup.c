@@ -1,53 +1,17 @@
-/* stm32f411 startup: vector table (16 core + 86 STM32F411 IRQs), reset handler (FPU on, .data copy, .bss zero);
- * faults reset the chip (hal_exit). */
+/* stm32f411 startup: vector table (16 core + 86 STM32F411 IRQs), the FPU enable before start-up;
+ * reset and fault handlers: boards/common/startup_common.c (faults reset the chip through hal_exit). */
 #include <stdint.h>
 
 #include "cortexm.h"
-#include "hal.h"
+#include "startup_common.h"
 
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
-int main(void);
-void Reset_Handler(void);
-void HardFault_Handler(void);
-void NMI_Handler(void);
-void MemFault_Handler(void);
-void Default_Handler(void);
 void EXTI0_Handler(void);
 void USART1_Handler(void);
 
-void Reset_Handler(void)
+void board_early_init(void)
 {
-    SCB_CPACR |= 0xFu << 20; /* CP10, CP11: full access to the FPU */
+    SCB_CPACR |= 0xFu << 20; /* CP10, CP11: full access to the FPU (before any float instruction) */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
-    uint32_t *src = &_sidata;
-    for (uint32_t *dst = &_sdata; dst < &_edata;) {
-        *dst++ = *src++;
-    }
-    for (uint32_t *dst = &_sbss; dst < &_ebss;) {
-        *dst++ = 0u;
-    }
-    (void)main();
-    hal_exit(0u);
-}
-
-void HardFault_Handler(void)
-{
-    hal_exit(HAL_EXIT_HARDFAULT);
-}
-
-void NMI_Handler(void)
-{
-    hal_exit(HAL_EXIT_NMI);
-}
-
-void MemFault_Handler(void)
-{
-    hal_exit(HAL_EXIT_MEMFAULT);
-}
-
-void Default_Handler(void)
-{
-    hal_exit(HAL_EXIT_UNEXPECTED_IRQ);
 }
 
 typedef void (*vector_t)(void);
