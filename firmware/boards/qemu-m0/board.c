@@ -3,7 +3,7 @@
 #include "cortexm.h"
 #include "hal.h"
 #include "qemu_sim.h"
-#include "ringbuf.h"
+#include "uart_ring.h"
 
 #define CORE_HZ 16000000u
 #define UART_BASE 0x40002000u
@@ -26,9 +26,6 @@
 
 static uint8_t g_txbuf[UART_TX_RING];
 static uint8_t g_rxbuf[UART_RX_RING];
-static ringbuf_t g_tx, g_rx;
-static volatile uint32_t g_tx_busy;
-static volatile uint32_t g_rx_overruns;
 
 static const hal_board_info_t g_info = {"qemu-m0", "cortex-m0", CORE_HZ, true, 2u};
 
@@ -39,8 +36,7 @@ const hal_board_info_t *hal_board_info(void)
 
 void hal_init(void)
 {
-    ringbuf_init(&g_tx, g_txbuf, UART_TX_RING);
-    ringbuf_init(&g_rx, g_rxbuf, UART_RX_RING);
+    uart_ring_init(g_txbuf, UART_TX_RING, g_rxbuf, UART_RX_RING);
     UART_BAUDRATE = 0x01D7E000u; /* 115200 (no effect in QEMU) */
     UART_ENABLE = 4u;
     UART_TXDRDY = 0u;
@@ -56,52 +52,23 @@ void hal_init(void)
  * side of the chardev was full), pend the UART interrupt so the ring keeps draining. */
 void qemu_board_tick_hook(void)
 {
-    if (g_tx_busy && UART_TXDRDY) {
+    if (uart_ring_tx_busy() && UART_TXDRDY) {
         cm_nvic_pend(IRQ_UART0);
     }
 }
 
-static void tx_kick(void)
+void board_uart_tx_start(void)
 {
-    uint32_t p = cm_primask_save();
-    if (!g_tx_busy) {
-        int b = ringbuf_get(&g_tx);
-        if (b >= 0) {
-            g_tx_busy = 1u;
-            UART_TXDRDY = 0u;
-            UART_TXD = (uint32_t)b;
-        }
+    int b = uart_ring_tx_next();
+    if (b >= 0) {
+        UART_TXDRDY = 0u;
+        UART_TXD = (uint32_t)b;
     }
-    cm_primask_restore(p);
 }
 
-bool hal_uart_write(const uint8_t *data, size_t len)
+bool board_uart_tx_drained(void)
 {
-    if (!ringbuf_put(&g_tx, data, len)) {
-        return false;
-    }
-    tx_kick();
     return true;
-}
-
-size_t hal_uart_tx_free(void)
-{
-    return ringbuf_free(&g_tx);
-}
-
-bool hal_uart_tx_idle(void)
-{
-    return !g_tx_busy && ringbuf_used(&g_tx) == 0u;
-}
-
-int hal_uart_read(void)
-{
-    return ringbuf_get(&g_rx);
-}
-
-uint32_t hal_uart_rx_overruns(void)
-{
-    return g_rx_overruns;
 }
 
 void UART0_Handler(void);
@@ -109,17 +76,13 @@ void UART0_Handler(void)
 {
     if (UART_RXDRDY) {
         UART_RXDRDY = 0u;
-        if (!ringbuf_put_byte(&g_rx, (uint8_t)UART_RXD)) {
-            g_rx_overruns = g_rx_overruns + 1u;
-        }
+        uart_ring_rx_byte((uint8_t)UART_RXD);
     }
-    if (UART_TXDRDY && g_tx_busy) {
+    if (UART_TXDRDY && uart_ring_tx_busy()) {
         UART_TXDRDY = 0u;
-        int b = ringbuf_get(&g_tx);
+        int b = uart_ring_tx_next();
         if (b >= 0) {
             UART_TXD = (uint32_t)b;
-        } else {
-            g_tx_busy = 0u;
         }
     }
 }

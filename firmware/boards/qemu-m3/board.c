@@ -3,7 +3,7 @@
 #include "cortexm.h"
 #include "hal.h"
 #include "qemu_sim.h"
-#include "ringbuf.h"
+#include "uart_ring.h"
 
 #define CORE_HZ 25000000u
 #define UART0_BASE 0x40004000u
@@ -22,9 +22,6 @@
 
 static uint8_t g_txbuf[UART_TX_RING];
 static uint8_t g_rxbuf[UART_RX_RING];
-static ringbuf_t g_tx, g_rx;
-static volatile uint32_t g_tx_busy;
-static volatile uint32_t g_rx_overruns;
 
 static const hal_board_info_t g_info = {"qemu-m3", "cortex-m3", CORE_HZ, true, 1u};
 
@@ -35,8 +32,7 @@ const hal_board_info_t *hal_board_info(void)
 
 void hal_init(void)
 {
-    ringbuf_init(&g_tx, g_txbuf, UART_TX_RING);
-    ringbuf_init(&g_rx, g_rxbuf, UART_RX_RING);
+    uart_ring_init(g_txbuf, UART_TX_RING, g_rxbuf, UART_RX_RING);
     UART_BAUDDIV = 16u;
     UART_CTRL = 0x0Fu;
     (void)UART_DATA; /* QEMU polls the chardev for input only after the guest has read once */
@@ -50,46 +46,17 @@ void qemu_board_tick_hook(void)
 {
 }
 
-static void tx_kick(void)
+void board_uart_tx_start(void)
 {
-    uint32_t p = cm_primask_save();
-    if (!g_tx_busy) {
-        int b = ringbuf_get(&g_tx);
-        if (b >= 0) {
-            g_tx_busy = 1u;
-            UART_DATA = (uint32_t)b;
-        }
+    int b = uart_ring_tx_next();
+    if (b >= 0) {
+        UART_DATA = (uint32_t)b;
     }
-    cm_primask_restore(p);
 }
 
-bool hal_uart_write(const uint8_t *data, size_t len)
+bool board_uart_tx_drained(void)
 {
-    if (!ringbuf_put(&g_tx, data, len)) {
-        return false;
-    }
-    tx_kick();
     return true;
-}
-
-size_t hal_uart_tx_free(void)
-{
-    return ringbuf_free(&g_tx);
-}
-
-bool hal_uart_tx_idle(void)
-{
-    return !g_tx_busy && ringbuf_used(&g_tx) == 0u;
-}
-
-int hal_uart_read(void)
-{
-    return ringbuf_get(&g_rx);
-}
-
-uint32_t hal_uart_rx_overruns(void)
-{
-    return g_rx_overruns;
 }
 
 void UART0RX_Handler(void);
@@ -97,13 +64,11 @@ void UART0RX_Handler(void)
 {
     UART_INTCLEAR = 0x0Au; /* RX and RX overrun */
     while (UART_STATE & 2u) {
-        if (!ringbuf_put_byte(&g_rx, (uint8_t)UART_DATA)) {
-            g_rx_overruns = g_rx_overruns + 1u;
-        }
+        uart_ring_rx_byte((uint8_t)UART_DATA);
     }
     if (UART_STATE & 8u) {
         UART_STATE = 8u; /* write-one-to-clear the overrun */
-        g_rx_overruns = g_rx_overruns + 1u;
+        uart_ring_rx_lost();
     }
 }
 
@@ -111,10 +76,8 @@ void UART0TX_Handler(void);
 void UART0TX_Handler(void)
 {
     UART_INTCLEAR = 1u;
-    int b = ringbuf_get(&g_tx);
+    int b = uart_ring_tx_next();
     if (b >= 0) {
         UART_DATA = (uint32_t)b;
-    } else {
-        g_tx_busy = 0u;
     }
 }

@@ -3,7 +3,7 @@
  * PA0/EXTI0, TIM2 as the 32-bit 1 MHz clock, DWT cycle counter for measurements. No vendor HAL. */
 #include "cortexm.h"
 #include "hal.h"
-#include "ringbuf.h"
+#include "uart_ring.h"
 
 #define CORE_HZ 96000000u
 #define APB1_HZ 48000000u
@@ -73,8 +73,6 @@
 
 static uint8_t g_txbuf[UART_TX_RING];
 static uint8_t g_rxbuf[UART_RX_RING];
-static ringbuf_t g_tx, g_rx;
-static volatile uint32_t g_rx_overruns;
 static volatile uint32_t g_dr_count;
 static volatile uint32_t g_dr_t_us;
 
@@ -179,8 +177,7 @@ void hal_init(void)
     DWT_CYCCNT = 0u;
     DWT_CTRL |= 1u;
 
-    ringbuf_init(&g_tx, g_txbuf, UART_TX_RING);
-    ringbuf_init(&g_rx, g_rxbuf, UART_RX_RING);
+    uart_ring_init(g_txbuf, UART_TX_RING, g_rxbuf, UART_RX_RING);
     gpio_af(GPIOA_BASE, 9u, 7u, 0);
     gpio_af(GPIOA_BASE, 10u, 7u, 0);
     GPIO_PUPDR(GPIOA_BASE) = (GPIO_PUPDR(GPIOA_BASE) & ~(3u << 20)) | (1u << 20); /* RX idle high */
@@ -246,35 +243,14 @@ void hal_wait_for_interrupt(void)
 }
 
 /* ---- UART ---- */
-bool hal_uart_write(const uint8_t *data, size_t len)
+void board_uart_tx_start(void)
 {
-    if (!ringbuf_put(&g_tx, data, len)) {
-        return false;
-    }
-    uint32_t p = cm_primask_save();
     USART_CR1 |= 1u << 7; /* TXEIE: the interrupt drains the ring */
-    cm_primask_restore(p);
-    return true;
 }
 
-size_t hal_uart_tx_free(void)
+bool board_uart_tx_drained(void)
 {
-    return ringbuf_free(&g_tx);
-}
-
-bool hal_uart_tx_idle(void)
-{
-    return ringbuf_used(&g_tx) == 0u && (USART_SR & (1u << 6)) != 0u; /* ring empty and TC */
-}
-
-int hal_uart_read(void)
-{
-    return ringbuf_get(&g_rx);
-}
-
-uint32_t hal_uart_rx_overruns(void)
-{
-    return g_rx_overruns;
+    return (USART_SR & (1u << 6)) != 0u; /* TC */
 }
 
 void USART1_Handler(void);
@@ -284,14 +260,14 @@ void USART1_Handler(void)
     if (sr & ((1u << 5) | (1u << 3))) {
         uint8_t b = (uint8_t)USART_DR; /* reading SR then DR also clears ORE */
         if (sr & (1u << 3)) {
-            g_rx_overruns = g_rx_overruns + 1u;
+            uart_ring_rx_lost();
         }
-        if ((sr & (1u << 5)) && !ringbuf_put_byte(&g_rx, b)) {
-            g_rx_overruns = g_rx_overruns + 1u;
+        if (sr & (1u << 5)) {
+            uart_ring_rx_byte(b);
         }
     }
     if ((USART_CR1 & (1u << 7)) && (sr & (1u << 7))) {
-        int b = ringbuf_get(&g_tx);
+        int b = uart_ring_tx_next();
         if (b >= 0) {
             USART_DR = (uint32_t)b;
         } else {
