@@ -3,6 +3,7 @@
 #include "qemu_sim.h"
 
 #include "cortexm.h"
+#include "data_ready.h"
 #include "hal.h"
 #include "mpu6050_model.h"
 #include "semihost.h"
@@ -20,8 +21,6 @@
 
 static mpu6050_model_t g_model;
 static volatile uint32_t g_ms;
-static volatile uint32_t g_dr_count;
-static volatile uint32_t g_dr_t_us;
 static uint32_t g_reload;   /* SysTick counts per ms - 1 */
 static uint32_t g_per_us;   /* SysTick counts per us */
 static uint32_t g_core_hz;
@@ -43,8 +42,7 @@ void SysTick_Handler(void)
     uint32_t ms = g_ms + 1u;
     g_ms = ms;
     if (mpu6050_model_tick(&g_model)) {
-        g_dr_count = g_dr_count + 1u;
-        g_dr_t_us = ms * 1000u;
+        data_ready_signal(ms * 1000u);
     }
     qemu_board_tick_hook();
 }
@@ -83,25 +81,6 @@ uint32_t hal_ticks_hz(void)
     return g_core_hz;
 }
 
-uint32_t hal_data_ready_take(uint32_t *t_us)
-{
-    uint32_t p = cm_primask_save();
-    uint32_t n = g_dr_count;
-    g_dr_count = 0;
-    *t_us = g_dr_t_us;
-    cm_primask_restore(p);
-    return n;
-}
-
-void hal_wait_for_interrupt(void)
-{
-    cm_cpsid();
-    if (g_dr_count == 0u) {
-        cm_wfi_unlock();
-    } else {
-        cm_cpsie();
-    }
-}
 
 hal_status_t hal_i2c_write(uint8_t addr7, const uint8_t *data, size_t len, uint32_t timeout_us)
 {

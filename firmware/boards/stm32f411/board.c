@@ -2,6 +2,7 @@
  * PA9/PA10 921600 baud by interrupt, I2C1 PB6/PB7 400 kHz (polled, every wait bounded), MPU-6050 INT on
  * PA0/EXTI0, TIM2 as the 32-bit 1 MHz clock, DWT cycle counter for measurements. No vendor HAL. */
 #include "cortexm.h"
+#include "data_ready.h"
 #include "hal.h"
 #include "uart_ring.h"
 
@@ -73,8 +74,6 @@
 
 static uint8_t g_txbuf[UART_TX_RING];
 static uint8_t g_rxbuf[UART_RX_RING];
-static volatile uint32_t g_dr_count;
-static volatile uint32_t g_dr_t_us;
 
 static const hal_board_info_t g_info = {"stm32f411", "cortex-m4f", CORE_HZ, false, 3u};
 
@@ -218,29 +217,9 @@ void EXTI0_Handler(void);
 void EXTI0_Handler(void)
 {
     EXTI_PR = 1u;
-    g_dr_t_us = TIM2_CNT;
-    g_dr_count = g_dr_count + 1u;
+    data_ready_signal(TIM2_CNT);
 }
 
-uint32_t hal_data_ready_take(uint32_t *t_us)
-{
-    uint32_t p = cm_primask_save();
-    uint32_t n = g_dr_count;
-    g_dr_count = 0;
-    *t_us = g_dr_t_us;
-    cm_primask_restore(p);
-    return n;
-}
-
-void hal_wait_for_interrupt(void)
-{
-    cm_cpsid();
-    if (g_dr_count == 0u) {
-        cm_wfi_unlock();
-    } else {
-        cm_cpsie();
-    }
-}
 
 /* ---- UART ---- */
 void board_uart_tx_start(void)
