@@ -121,11 +121,13 @@ class DeviceEmulator:
         if self.transport != "pty":
             time.sleep(0.2)
             return
+        # FIONREAD counts only what reached the slave's read buffer; bytes still in the kernel's pty flip buffer
+        # (moved by a work queue, late on a loaded machine) are not counted yet: require 10 empty readings in a row
         end = time.monotonic() + limit_s
-        while time.monotonic() < end:
+        empty = 0
+        while time.monotonic() < end and empty < 10:
             n = struct.unpack("i", fcntl.ioctl(self.slave, termios.FIONREAD, b"\0\0\0\0"))[0]
-            if n == 0:
-                break
+            empty = empty + 1 if n == 0 else 0
             time.sleep(0.01)
         time.sleep(0.05)
 

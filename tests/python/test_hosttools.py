@@ -41,7 +41,10 @@ def data_rows(path: Path) -> List[List[str]]:
 # ---- log ---------------------------------------------------------------------------------------------------
 def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> None:
     out = tmp_path / "flight.csv"
-    with DeviceEmulator(rate_hz=500, mask=P.SEL_ORIENTATION | P.SEL_RAW, close_after=400) as emu:
+    # hold_until_host: the stream starts when the log's QUERY arrives, so every record sent is one the log could
+    # have received (without it, how many records precede the port's opening depends on the machine's load)
+    with DeviceEmulator(rate_hz=500, mask=P.SEL_ORIENTATION | P.SEL_RAW, close_after=400,
+                        hold_until_host=True) as emu:
         r = imuq("log", emu.path, "-o", str(out), "--raw", "--timeout", "3")
         sent, last = emu.sent_orientation, emu.last_orientation_seq
     assert r.returncode == 3, r.stderr
@@ -53,11 +56,12 @@ def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> 
     rows = data_rows(out)
     assert f"holds the {len(rows)} complete records" in r.stderr
     assert all(len(r_) == 7 for r_ in rows)
-    # pyserial flushes what arrived before the port was opened; from then on nothing is missing, up to the
-    # last complete frame before the link died (raw frame, orientation frame, ...: orientation seqs are even)
+    # every orientation sent, up to the last complete frame before the link died: frames alternate raw,
+    # orientation after the answer to QUERY (orientation seqs step by 2)
     seqs = [int(r_[6]) for r_ in rows]
-    assert sent == 400 and seqs[-1] == last and len(rows) > 100
+    assert sent == 400 and len(rows) == 400 and seqs[-1] == last
     assert seqs == list(range(seqs[0], last + 1, 2))
+    assert "# lost" not in text
     # values are exact: Q16 recovered bit for bit, t in microseconds
     for row in rows[:: 37]:
         n = round(float(row[0]) * 1e6) // 2000
@@ -66,7 +70,7 @@ def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> 
         assert round(float(row[4]) * 65536) == round(np.sin(0.25 * n / 500) * 65536)
     raw = data_rows(out.with_name("flight.raw.csv"))
     # sample 401's raw frame went out complete before its orientation frame was cut
-    assert len(raw) in (len(rows) + 1, len(rows) + 2)
+    assert len(raw) == len(rows) + 1
     assert [int(x) for x in raw[-1][7:]] == [401 * 2000, 10, -20, 2048, 401, -3, 4]
     assert all(len(r_) == 14 for r_ in raw)
 

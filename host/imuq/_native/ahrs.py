@@ -145,73 +145,61 @@ def _arr(a: np.ndarray, dtype: type, cols: Optional[int] = None) -> np.ndarray:
     return out
 
 
+def _integrate(arith: str, rate: np.ndarray, dtype: type, q0: ctypes.Structure, dt_us: np.ndarray) -> np.ndarray:
+    """integrate_<arith>_run over rates (N,3) of dtype: (N,4) quaternions of the same dtype."""
+    L = _c()
+    r = _arr(rate, dtype, 3)
+    d = _arr(dt_us, np.uint32)
+    state = ctypes.create_string_buffer(getattr(L, f"integrate_{arith}_state_size")())
+    getattr(L, f"integrate_{arith}_init")(state, q0)
+    out = np.zeros((len(r), 4), dtype)
+    getattr(L, f"integrate_{arith}_run")(state, r, d, len(r), out)
+    return out
+
+
 def integrate_q16_run(rate25: np.ndarray, dt_us: np.ndarray, q0: Tuple[int, int, int, int] = (65536, 0, 0, 0)
                       ) -> np.ndarray:
     """Q16 integrator over rates (N,3) in rad/s x 2^25 and dt_us (N,): (N,4) int32 Q16 quaternions."""
-    L = _c()
-    r = _arr(rate25, np.int32, 3)
-    d = _arr(dt_us, np.uint32)
-    state = ctypes.create_string_buffer(L.integrate_q16_state_size())
-    L.integrate_q16_init(state, QuatQ16(*q0))
-    out = np.zeros((len(r), 4), np.int32)
-    L.integrate_q16_run(state, r, d, len(r), out)
-    return out
+    return _integrate("q16", rate25, np.int32, QuatQ16(*q0), dt_us)
 
 
 def integrate_f32_run(rate: np.ndarray, dt_us: np.ndarray, q0: Tuple[float, float, float, float] = (1, 0, 0, 0)
                       ) -> np.ndarray:
     """Float integrator over rates (N,3) rad/s and dt_us (N,): (N,4) float32 quaternions."""
+    return _integrate("f32", rate, np.float32, QuatF32(*q0), dt_us)
+
+
+def _ahrs(run: str, arith: str, samples: np.ndarray, dtype: type, out_dtype: type, dt_us: np.ndarray,
+          gyro_range_dps: int, accel_range_g: int, settings: Optional[ctypes.Structure]
+          ) -> Tuple[np.ndarray, np.ndarray]:
+    """A fresh ahrs_<arith> filter (settings None = defaults) over (N,6) samples through ahrs_<arith>_<run>."""
     L = _c()
-    r = _arr(rate, np.float32, 3)
+    x = _arr(samples, dtype, 6)
     d = _arr(dt_us, np.uint32)
-    state = ctypes.create_string_buffer(L.integrate_f32_state_size())
-    L.integrate_f32_init(state, QuatF32(*q0))
-    out = np.zeros((len(r), 4), np.float32)
-    L.integrate_f32_run(state, r, d, len(r), out)
-    return out
+    state = ctypes.create_string_buffer(getattr(L, f"ahrs_{arith}_state_size")())
+    getattr(L, f"ahrs_{arith}_init")(state, ctypes.byref(settings) if settings is not None else None,
+                                     gyro_range_index(gyro_range_dps), accel_range_index(accel_range_g))
+    out = np.zeros((len(x), 4), out_dtype)
+    flags = np.zeros(len(x), np.uint32)
+    getattr(L, f"ahrs_{arith}_{run}")(state, x, d, len(x), out, flags)
+    return out, flags
 
 
 def ahrs_q16_run(raw: np.ndarray, dt_us: np.ndarray, gyro_range_dps: int = 2000, accel_range_g: int = 16,
                  settings: Optional[SettingsQ16] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Q16 filter over raw counts (N,6) ax,ay,az,gx,gy,gz: (Q16 quaternions (N,4) int32, flags (N,) uint32)."""
-    L = _c()
-    r = _arr(raw, np.int16, 6)
-    d = _arr(dt_us, np.uint32)
-    state = ctypes.create_string_buffer(L.ahrs_q16_state_size())
-    L.ahrs_q16_init(state, ctypes.byref(settings) if settings is not None else None,
-                    gyro_range_index(gyro_range_dps), accel_range_index(accel_range_g))
-    out = np.zeros((len(r), 4), np.int32)
-    flags = np.zeros(len(r), np.uint32)
-    L.ahrs_q16_run(state, r, d, len(r), out, flags)
-    return out, flags
+    return _ahrs("run", "q16", raw, np.int16, np.int32, dt_us, gyro_range_dps, accel_range_g, settings)
 
 
 def ahrs_f32_run(raw: np.ndarray, dt_us: np.ndarray, gyro_range_dps: int = 2000, accel_range_g: int = 16,
                  settings: Optional[SettingsF32] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Float filter over raw counts (N,6): (quaternions (N,4) float32, flags (N,))."""
-    L = _c()
-    r = _arr(raw, np.int16, 6)
-    d = _arr(dt_us, np.uint32)
-    state = ctypes.create_string_buffer(L.ahrs_f32_state_size())
-    L.ahrs_f32_init(state, ctypes.byref(settings) if settings is not None else None,
-                    gyro_range_index(gyro_range_dps), accel_range_index(accel_range_g))
-    out = np.zeros((len(r), 4), np.float32)
-    flags = np.zeros(len(r), np.uint32)
-    L.ahrs_f32_run(state, r, d, len(r), out, flags)
-    return out, flags
+    return _ahrs("run", "f32", raw, np.int16, np.float32, dt_us, gyro_range_dps, accel_range_g, settings)
 
 
 def ahrs_f32_run_si(gyro: np.ndarray, accel: np.ndarray, dt_us: np.ndarray, gyro_range_dps: int = 2000,
                     accel_range_g: int = 16, settings: Optional[SettingsF32] = None
                     ) -> Tuple[np.ndarray, np.ndarray]:
     """Float filter over SI samples: gyro (N,3) rad/s, accel (N,3) m/s^2."""
-    L = _c()
-    si = _arr(np.hstack([np.asarray(gyro, np.float32), np.asarray(accel, np.float32)]), np.float32, 6)
-    d = _arr(dt_us, np.uint32)
-    state = ctypes.create_string_buffer(L.ahrs_f32_state_size())
-    L.ahrs_f32_init(state, ctypes.byref(settings) if settings is not None else None,
-                    gyro_range_index(gyro_range_dps), accel_range_index(accel_range_g))
-    out = np.zeros((len(si), 4), np.float32)
-    flags = np.zeros(len(si), np.uint32)
-    L.ahrs_f32_run_si(state, si, d, len(si), out, flags)
-    return out, flags
+    si = np.hstack([np.asarray(gyro, np.float32), np.asarray(accel, np.float32)])
+    return _ahrs("run_si", "f32", si, np.float32, np.float32, dt_us, gyro_range_dps, accel_range_g, settings)
