@@ -8,17 +8,19 @@
 
 void ahrs_f32_settings_default(ahrs_f32_settings_t *s)
 {
+    /* the Q16 defaults exactly (n / 65536), so that both twins take the same threshold decisions */
     s->kp = 0.5f;
     s->ki = 0.25f;
     s->kp_fast = 10.0f;
     s->startup_us = 500000u;
-    s->accel_tolerance = 0.1f;
-    s->accel_max_error = 0.258819f; /* sin 15 deg */
+    s->accel_tolerance = 6554.0f / 65536.0f;     /* 0.1 */
+    s->accel_max_error = 16962.0f / 65536.0f;    /* sin 15 deg */
     s->recovery_after_us = 2000000u;
     s->recovery_us = 1000000u;
-    s->rest_rate = 0.07f;
-    s->rest_accel_tolerance = 0.05f;
+    s->rest_rate = 4588.0f / 65536.0f;           /* 0.07 rad/s */
+    s->rest_accel_tolerance = 3277.0f / 65536.0f; /* 0.05 */
     s->rest_time_us = 1000000u;
+    s->rest_tilt = 164.0f / 65536.0f;            /* 0.0025 g */
     s->rest_tau_us = 2000000u;
     s->dt_max_us = 100000u;
 }
@@ -44,6 +46,7 @@ void ahrs_f32_init(ahrs_f32_t *f, const ahrs_f32_settings_t *sp, imuq_gyro_range
     f->s.rest_accel_tolerance = clampf(sp->rest_accel_tolerance, 0.0f, 0.5f);
     f->s.accel_max_error = clampf(sp->accel_max_error, 0.0f, 0.99f);
     f->s.rest_rate = clampf(sp->rest_rate, 0.0f, 0.5f);
+    f->s.rest_tilt = clampf(sp->rest_tilt, 0.0f, 0.5f);
     f->s.dt_max_us = sp->dt_max_us == 0 ? 1u
                      : (sp->dt_max_us > INTEGRATE_F32_MAX_DT_US ? INTEGRATE_F32_MAX_DT_US : sp->dt_max_us);
     f->gyro_range = gyro_range;
@@ -53,6 +56,9 @@ void ahrs_f32_init(ahrs_f32_t *f, const ahrs_f32_settings_t *sp, imuq_gyro_range
     f->bias.x = f->bias.y = f->bias.z = 0.0f;
     f->accel_g.x = f->accel_g.y = f->accel_g.z = 0.0f;
     f->corr.x = f->corr.y = f->corr.z = 0.0f;
+    f->acc_lp = f->acc_ref = f->corr;
+    f->rest_sum[0] = f->rest_sum[1] = f->rest_sum[2] = 0.0f;
+    f->lp_time = 0;
     for (i = 0; i < 3; i++) { f->cal_sum[i] = 0.0f; f->cal_min[i] = 0.0f; f->cal_max[i] = 0.0f; }
     f->cal_n = 0;
     f->startup_left = f->recovery_left = f->reject_time = f->rest_time = 0;
@@ -109,6 +115,11 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
     }
     if (accept && !(fl & AHRS_FLAG_INITIALISED)) {
         attitude_from_accel(f, a);
+        f->lp_time = 0;
+        f->rest_sum[0] = f->rest_sum[1] = f->rest_sum[2] = 0.0f;
+        f->acc_lp.x = f->acc_ref.x = a[0];
+        f->acc_lp.y = f->acc_ref.y = a[1];
+        f->acc_lp.z = f->acc_ref.z = a[2];
         f->startup_left = s->startup_us;
         f->rest_time = 0;
         f->flags = fl | AHRS_FLAG_INITIALISED | (s->startup_us ? AHRS_FLAG_STARTUP : 0u);
@@ -148,7 +159,7 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
             }
             f->reject_time = 0;
             for (i = 0; i < 3; i++) corr[i] = kp * e[i];
-            if (!fast && !sat && s->ki > 0.0f) {
+            if (!fast && !sat && !(fl & AHRS_FLAG_AT_REST) && s->ki > 0.0f) { /* at rest: the rest estimate */
                 float kdt = s->ki * (float)dt_us * 1e-6f;
                 f->bias.x -= kdt * e[0];
                 f->bias.y -= kdt * e[1];
@@ -158,20 +169,49 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
     }
     if (!accept) f->reject_time = add_sat_u32(f->reject_time, dt_us);
 
-    if (!sat && accel_ok && a2 >= rlo * rlo && a2 <= rhi * rhi && fabsf(w[0]) < s->rest_rate &&
-        fabsf(w[1]) < s->rest_rate && fabsf(w[2]) < s->rest_rate) {
-        f->rest_time = add_sat_u32(f->rest_time, dt_us);
-    } else {
-        f->rest_time = 0;
+    /* rest detection and bias tracking at rest: as ahrs_q16.c (the low-pass of a rest candidate, its warm-up
+     * factor dt / span rounded to Q16 as there) */
+    {
+        int cand = !sat && accel_ok && a2 >= rlo * rlo && a2 <= rhi * rhi && fabsf(w[0]) < s->rest_rate &&
+                   fabsf(w[1]) < s->rest_rate && fabsf(w[2]) < s->rest_rate;
+        int still = cand;
+        if (cand) {
+            float k;
+            f->lp_time = f->lp_time >= 250000u - dt_us || dt_us >= 250000u ? 250000u : f->lp_time + dt_us;
+            if (f->lp_time < 250000u) {
+                k = (float)(dt_us < 65536u ? (dt_us << 16) / f->lp_time : 65536u) * (1.0f / 65536.0f);
+            } else {
+                k = dt_us >= 250000u ? 1.0f : (float)dt_us * (1.0f / 250000.0f);
+            }
+            f->acc_lp.x += (a[0] - f->acc_lp.x) * k;
+            f->acc_lp.y += (a[1] - f->acc_lp.y) * k;
+            f->acc_lp.z += (a[2] - f->acc_lp.z) * k;
+            if (f->lp_time < 250000u) f->acc_ref = f->acc_lp; /* still averaging */
+            still = fabsf(f->acc_lp.x - f->acc_ref.x) <= s->rest_tilt && fabsf(f->acc_lp.y - f->acc_ref.y) <= s->rest_tilt &&
+                    fabsf(f->acc_lp.z - f->acc_ref.z) <= s->rest_tilt;
+        }
+        if (still) {
+            f->rest_time = add_sat_u32(f->rest_time, dt_us);
+            for (i = 0; i < 3; i++) f->rest_sum[i] += g[i] * (float)dt_us; /* used until the rest is confirmed */
+        } else {
+            f->rest_time = 0;
+            f->rest_sum[0] = f->rest_sum[1] = f->rest_sum[2] = 0.0f;
+            f->acc_ref = f->acc_lp; /* gravity moved: a rest would start from here */
+            if (!cand) f->lp_time = 0; /* no candidate: the next one's low-pass starts from its first sample */
+        }
     }
     fl &= ~AHRS_FLAG_AT_REST;
     if (f->rest_time >= s->rest_time_us && f->rest_time != 0) {
         fl |= AHRS_FLAG_AT_REST;
-        if (s->rest_tau_us != 0) {
-            /* the mean of the rest so far while it is shorter than rest_tau_us, then a time constant */
-            uint32_t span = f->rest_time - s->rest_time_us + dt_us;
-            float k = (float)dt_us / (float)(span < s->rest_tau_us ? span : s->rest_tau_us);
-            if (k > 1.0f) k = 1.0f;
+        if (s->rest_tau_us != 0 && f->rest_time - dt_us < s->rest_time_us) {
+            /* rest confirmed: the bias is the mean gyro over the whole rest window */
+            float inv = 1.0f / (float)f->rest_time;
+            f->bias.x = clampf(f->rest_sum[0] * inv, -1.0f, 1.0f);
+            f->bias.y = clampf(f->rest_sum[1] * inv, -1.0f, 1.0f);
+            f->bias.z = clampf(f->rest_sum[2] * inv, -1.0f, 1.0f);
+        } else if (s->rest_tau_us != 0) {
+            /* then the running mean of the rest while it is shorter than rest_tau_us, a time constant after */
+            float k = (float)dt_us / (float)(f->rest_time < s->rest_tau_us ? f->rest_time : s->rest_tau_us);
             f->bias.x += k * w[0];
             f->bias.y += k * w[1];
             f->bias.z += k * w[2];

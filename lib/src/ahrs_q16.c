@@ -20,12 +20,15 @@ void ahrs_q16_settings_default(ahrs_q16_settings_t *s)
     s->rest_rate = 4588;           /* 0.07 rad/s = 4 deg/s */
     s->rest_accel_tolerance = 3277; /* 0.05 */
     s->rest_time_us = 1000000u;
+    s->rest_tilt = 164;              /* 0.0025 g: 0.14 deg of gravity direction */
     s->rest_tau_us = 2000000u;
     s->dt_max_us = 100000u;
 }
 
 static int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static uint32_t add_sat_u32(uint32_t a, uint32_t b) { return a + b < a ? 0xFFFFFFFFu : a + b; }
+/* accel Q14 -> Q26 for the rest low-pass, clamped to +-15 g (a rest is near 1 g; differences then fit int32) */
+static int32_t acc26(int32_t a_q14) { return clamp32(a_q14, -15 * 16384, 15 * 16384) * 4096; }
 
 /* (lsb * (1 +- tol))^2 in counts^2; tol in Q16, at most 0.5 */
 static uint32_t window2(uint32_t lsb, int32_t tol_q16, int plus)
@@ -61,6 +64,7 @@ void ahrs_q16_init(ahrs_q16_t *f, const ahrs_q16_settings_t *sp, imuq_gyro_range
     me = clamp32(sp->accel_max_error, 0, 64880);
     f->max_err2 = (int32_t)(((uint32_t)me * (uint32_t)me) >> 2);
     f->rest_rate25 = clamp32(sp->rest_rate, 0, 32768) * 512;
+    f->rest_tilt26 = clamp32(sp->rest_tilt, 0, 32768) * 1024;
     f->rest_k_us = sp->rest_tau_us ? 0x80000000u / sp->rest_tau_us : 0u; /* Q31 per us */
     f->startup_us = sp->startup_us;
     f->recovery_after_us = sp->recovery_after_us;
@@ -73,6 +77,9 @@ void ahrs_q16_init(ahrs_q16_t *f, const ahrs_q16_settings_t *sp, imuq_gyro_range
     for (i = 0; i < 3; i++) {
         f->bias31[i] = 0;
         f->corr25[i] = 0;
+        f->acc_lp26[i] = 0;
+        f->acc_ref26[i] = 0;
+        f->rest_sum[i] = 0;
         f->accel_q14[i] = 0;
         f->cal_sum[i] = 0;
         f->cal_min[i] = 0;
@@ -83,6 +90,7 @@ void ahrs_q16_init(ahrs_q16_t *f, const ahrs_q16_settings_t *sp, imuq_gyro_range
     f->recovery_left = 0;
     f->reject_time = 0;
     f->rest_time = 0;
+    f->lp_time = 0;
     f->flags = 0;
 }
 
@@ -138,10 +146,13 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
         }
         f->cal_n++;
     }
-    for (i = 0; i < 3; i++) b25[i] = fx_round32(f->bias31[i], 6);
-    w[0] = fx_mulr(raw.gx, f->gyro_scale, 15) - b25[0];
-    w[1] = fx_mulr(raw.gy, f->gyro_scale, 15) - b25[1];
-    w[2] = fx_mulr(raw.gz, f->gyro_scale, 15) - b25[2];
+    {
+        const int16_t gr[3] = {raw.gx, raw.gy, raw.gz}; /* loops, not three inlined 64-bit products: M0 flash */
+        for (i = 0; i < 3; i++) {
+            b25[i] = fx_round32(f->bias31[i], 6);
+            w[i] = fx_mulr(gr[i], f->gyro_scale, 15) - b25[i];
+        }
+    }
 
     a2 = (uint32_t)((int32_t)raw.ax * raw.ax) + (uint32_t)((int32_t)raw.ay * raw.ay) +
          (uint32_t)((int32_t)raw.az * raw.az);
@@ -159,6 +170,11 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
     /* |a|^2 in Q28 g^2; valid (no overflow) for accepted samples: <= 2.25 * 2^28 */
     if (accept && !(fl & AHRS_FLAG_INITIALISED)) {
         attitude_from_accel(f, a, a2 * (uint32_t)(f->accel_mult * f->accel_mult));
+        for (i = 0; i < 3; i++) {
+            f->acc_lp26[i] = f->acc_ref26[i] = acc26(a[i]);
+            f->rest_sum[i] = 0;
+        }
+        f->lp_time = 0;
         f->startup_left = f->startup_us;
         f->rest_time = 0;
         f->flags = fl | AHRS_FLAG_INITIALISED | (f->startup_us ? AHRS_FLAG_STARTUP : 0u);
@@ -186,9 +202,10 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
         int32_t r2 = (int32_t)(a2 * (uint32_t)(f->accel_mult * f->accel_mult));
         int32_t y = (3 * Q28_ONE - r2) / 2;
         int32_t e[3];
-        e[0] = fx_mulr(a[1] * vz - a[2] * vy, y, 28);
-        e[1] = fx_mulr(a[2] * vx - a[0] * vz, y, 28);
-        e[2] = fx_mulr(a[0] * vy - a[1] * vx, y, 28);
+        e[0] = a[1] * vz - a[2] * vy;
+        e[1] = a[2] * vx - a[0] * vz;
+        e[2] = a[0] * vy - a[1] * vx;
+        for (i = 0; i < 3; i++) e[i] = fx_mulr(e[i], y, 28);
         if (f->max_err2 != 0 && !fast) {
             int32_t e0 = fx_round32(e[0], 14), e1 = fx_round32(e[1], 14), e2 = fx_round32(e[2], 14);
             uint32_t s2 = (uint32_t)(e0 * e0) + (uint32_t)(e1 * e1) + (uint32_t)(e2 * e2);
@@ -205,7 +222,7 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
             }
             f->reject_time = 0;
             for (i = 0; i < 3; i++) corr[i] = fx_mulr(kp, e[i], 20); /* Q16 x Q29 -> rate25 */
-            if (!fast && !sat && f->ki_us != 0) {
+            if (!fast && !sat && !(fl & AHRS_FLAG_AT_REST) && f->ki_us != 0) { /* at rest: the rest estimate */
                 uint64_t g64 = fx_umul64((uint32_t)f->ki_us, dt_us) >> 10; /* ki dt 4 2^32 */
                 int32_t g = g64 > 0x7FFFFFFFu ? 0x7FFFFFFF : (int32_t)g64;
                 for (i = 0; i < 3; i++) {
@@ -216,19 +233,59 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
     }
     if (!accept) f->reject_time = add_sat_u32(f->reject_time, dt_us);
 
-    /* rest detection and bias tracking at rest */
-    if (!sat && a2 >= f->rest_lo2 && a2 <= f->rest_hi2 && fx_uabs(w[0]) < (uint32_t)f->rest_rate25 &&
-        fx_uabs(w[1]) < (uint32_t)f->rest_rate25 && fx_uabs(w[2]) < (uint32_t)f->rest_rate25) {
-        f->rest_time = add_sat_u32(f->rest_time, dt_us);
-    } else {
-        f->rest_time = 0;
+    /* rest detection and bias tracking at rest. A rest candidate (gyro below rest_rate, |a| near 1 g) must also keep
+     * the gravity direction: the accelerometer's low-pass over the candidate (a running mean over its first
+     * 250 ms, k = dt / span; then tau 250 ms, k = dt x 4295 / 2^6 = dt x 2^24 / 250 000 to 7e-6, Q24) stays
+     * within rest_tilt per axis of where the rest began (or the warm-up ended). Nothing of this runs in motion. */
+    {
+        int cand = !sat && a2 >= f->rest_lo2 && a2 <= f->rest_hi2 && fx_uabs(w[0]) < (uint32_t)f->rest_rate25 &&
+                   fx_uabs(w[1]) < (uint32_t)f->rest_rate25 && fx_uabs(w[2]) < (uint32_t)f->rest_rate25;
+        int still = cand;
+        if (cand) {
+            uint32_t k24;
+            f->lp_time = f->lp_time >= 250000u - dt_us || dt_us >= 250000u ? 250000u : f->lp_time + dt_us;
+            if (f->lp_time < 250000u) {
+                /* the running mean: dt / span, span < 250 000 us, in Q16 (32-bit division), exact in float */
+                k24 = (dt_us < 65536u ? (dt_us << 16) / f->lp_time : 65536u) << 8;
+            } else {
+                k24 = dt_us >= 250000u ? 1u << 24 : (dt_us * 4295u + 32u) >> 6;
+            }
+            for (i = 0; i < 3; i++) {
+                f->acc_lp26[i] += fx_mulr(acc26(a[i]) - f->acc_lp26[i], (int32_t)k24, 24);
+                if (f->lp_time < 250000u) f->acc_ref26[i] = f->acc_lp26[i]; /* still averaging */
+                still = still && fx_uabs(f->acc_lp26[i] - f->acc_ref26[i]) <= (uint32_t)f->rest_tilt26;
+            }
+        }
+        if (still) {
+            f->rest_time = add_sat_u32(f->rest_time, dt_us);
+            for (i = 0; i < 3; i++) f->rest_sum[i] += fx_smul64(w[i] + b25[i], (int32_t)dt_us); /* until confirmed */
+        } else {
+            f->rest_time = 0;
+            for (i = 0; i < 3; i++) {
+                f->rest_sum[i] = 0;
+                f->acc_ref26[i] = f->acc_lp26[i]; /* gravity moved: a rest would start from here */
+            }
+            if (!cand) f->lp_time = 0; /* no candidate: the next one's low-pass starts from its first sample */
+        }
     }
     fl &= ~AHRS_FLAG_AT_REST;
     if (f->rest_time >= f->rest_time_us && f->rest_time != 0) {
         fl |= AHRS_FLAG_AT_REST;
-        if (f->rest_k_us != 0) {
-            /* the mean of the rest so far while it is shorter than rest_tau_us, then a time constant */
-            uint32_t span = f->rest_time - f->rest_time_us + dt_us;
+        if (f->rest_k_us != 0 && f->rest_time - dt_us < f->rest_time_us) {
+            /* rest confirmed: the bias is the mean gyro over the whole rest window, rounded to rate25 (one 64-bit
+             * division per rest), saturated just inside +-1 rad/s */
+            for (i = 0; i < 3; i++) {
+                /* |sum| <= 2^25 x 2^32 us: no overflow; C99 division truncates, +-half rounds ties away */
+                int64_t half = (int64_t)(f->rest_time / 2u);
+                int64_t m = (f->rest_sum[i] >= 0 ? f->rest_sum[i] + half : f->rest_sum[i] - half) /
+                            (int64_t)f->rest_time;
+                int32_t b = m >= IMUQ_RATE25_ONE ? IMUQ_RATE25_ONE - 1
+                            : (m <= -IMUQ_RATE25_ONE ? -(IMUQ_RATE25_ONE - 1) : (int32_t)m);
+                f->bias31[i] = b * 64;
+            }
+        } else if (f->rest_k_us != 0) {
+            /* then the running mean of the rest while it is shorter than rest_tau_us, a time constant after */
+            uint32_t span = f->rest_time;
             uint32_t rk = span < f->rest_tau_us ? 0x80000000u / span : f->rest_k_us;
             uint64_t k64 = fx_umul64(rk, dt_us);
             int32_t k = k64 > 0x7FFFFFFFu ? 0x7FFFFFFF : (int32_t)k64;

@@ -170,9 +170,35 @@ static void test_rest_bias_is_the_mean_of_the_rest(void **st)
     }
     assert_true(ahrs_q16_get_flags(&f) & AHRS_FLAG_AT_REST);
     assert_true(ahrs_f32_get_flags(&g) & AHRS_FLAG_AT_REST);
-    /* within 2 % of the mean (one 38/42 sample's weight at n = 100 is 2 counts / 100) */
-    assert_true(fabs(ahrs_q16_get_bias(&f).x / 65536.0 - expect) < 0.02 * expect);
-    assert_true(fabs(ahrs_f32_get_bias(&g).x - expect) < 0.02 * expect);
+    /* the mean of the whole rest window (the rest is confirmed after 1 s): within 0.5 % (Q16 output LSB 0.3 %) */
+    assert_true(fabs(ahrs_q16_get_bias(&f).x / 65536.0 - expect) < 0.005 * expect);
+    assert_true(fabs(ahrs_f32_get_bias(&g).x - expect) < 0.005 * expect);
+}
+
+/* A slow steady turn (0.5 deg/s about x: below rest_rate, so the gyro alone cannot tell it from a bias) is no rest:
+ * the gravity direction moves (0.14 deg in 0.3 s), so the bias must not learn the turn. */
+static void test_slow_turn_is_no_rest(void **st)
+{
+    ahrs_q16_t f;
+    ahrs_f32_t g;
+    int i, rest_q = 0, rest_f = 0;
+    double w = 66.0 / 131.0 * 3.14159265358979 / 180.0; /* 66 counts at 250 dps = 0.504 deg/s */
+    (void)st;
+    ahrs_q16_init(&f, NULL, IMUQ_GYRO_250DPS, IMUQ_ACCEL_2G);
+    ahrs_f32_init(&g, NULL, IMUQ_GYRO_250DPS, IMUQ_ACCEL_2G);
+    for (i = 0; i < 6000; i++) {
+        double th = w * i * 1e-3; /* body turned by th about x: "up" in body axes is (0, sin th, cos th) */
+        imu_raw_t r = sample(0, (int16_t)lround(16384.0 * sin(th)), (int16_t)lround(16384.0 * cos(th)), 66, 0, 0);
+        ahrs_q16_update_raw(&f, r, i == 0 ? 0u : 1000u);
+        ahrs_f32_update_raw(&g, r, i == 0 ? 0u : 1000u);
+        rest_q += (ahrs_q16_get_flags(&f) & AHRS_FLAG_AT_REST) != 0;
+        rest_f += (ahrs_f32_get_flags(&g) & AHRS_FLAG_AT_REST) != 0;
+    }
+    assert_int_equal(rest_q, 0);
+    assert_int_equal(rest_f, 0);
+    /* the integral term alone moves the bias, slowly: far from the 0.0088 rad/s a rest would have taken */
+    assert_true(fabs(ahrs_q16_get_bias(&f).x / 65536.0) < 0.3 * w);
+    assert_true(fabs(ahrs_f32_get_bias(&g).x) < 0.3 * w);
 }
 
 static void test_f32_nan_inf_never_poison(void **st)
@@ -225,6 +251,7 @@ int main(void)
         cmocka_unit_test(test_saturated_gyro_recovers),
         cmocka_unit_test(test_rest_bias_and_calibration),
         cmocka_unit_test(test_rest_bias_is_the_mean_of_the_rest),
+        cmocka_unit_test(test_slow_turn_is_no_rest),
         cmocka_unit_test(test_f32_nan_inf_never_poison),
         cmocka_unit_test(test_getters_gravity_linear),
     };

@@ -38,7 +38,8 @@ class SettingsQ16(ctypes.Structure):
     _fields_ = [("kp", c_int32), ("ki", c_int32), ("kp_fast", c_int32), ("startup_us", c_uint32),
                 ("accel_tolerance", c_int32), ("accel_max_error", c_int32), ("recovery_after_us", c_uint32),
                 ("recovery_us", c_uint32), ("rest_rate", c_int32), ("rest_accel_tolerance", c_int32),
-                ("rest_time_us", c_uint32), ("rest_tau_us", c_uint32), ("dt_max_us", c_uint32)]
+                ("rest_time_us", c_uint32), ("rest_tau_us", c_uint32), ("dt_max_us", c_uint32),
+                ("rest_tilt", c_int32)]
 
 
 class SettingsF32(ctypes.Structure):
@@ -46,7 +47,8 @@ class SettingsF32(ctypes.Structure):
     _fields_ = [("kp", c_float), ("ki", c_float), ("kp_fast", c_float), ("startup_us", c_uint32),
                 ("accel_tolerance", c_float), ("accel_max_error", c_float), ("recovery_after_us", c_uint32),
                 ("recovery_us", c_uint32), ("rest_rate", c_float), ("rest_accel_tolerance", c_float),
-                ("rest_time_us", c_uint32), ("rest_tau_us", c_uint32), ("dt_max_us", c_uint32)]
+                ("rest_time_us", c_uint32), ("rest_tau_us", c_uint32), ("dt_max_us", c_uint32),
+                ("rest_tilt", c_float)]
 
 
 _declared = False

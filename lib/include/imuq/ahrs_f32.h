@@ -17,6 +17,7 @@ typedef struct {
     uint32_t recovery_after_us, recovery_us;
     float rest_rate, rest_accel_tolerance;
     uint32_t rest_time_us, rest_tau_us, dt_max_us;
+    float rest_tilt;
 } ahrs_f32_settings_t;
 
 typedef struct {
@@ -26,6 +27,9 @@ typedef struct {
     imuq_gyro_range_t gyro_range;
     imuq_accel_range_t accel_range;
     vec3_f32_t bias;         /* rad/s */
+    vec3_f32_t acc_lp, acc_ref; /* g: accelerometer low-pass (50 ms), and its value where the rest began */
+    uint32_t lp_time;        /* us of accelerometer low-pass so far, up to its 250 ms time constant */
+    float rest_sum[3];       /* rad/s x us: gyro summed over the rest window until it is confirmed */
     vec3_f32_t corr;         /* rad/s: accelerometer correction, integrated over the next sample's interval */
     uint32_t startup_left, recovery_left, reject_time, rest_time;
     uint32_t flags;

@@ -46,6 +46,8 @@ typedef struct {
     uint32_t rest_tau_us;    /* at rest the bias is the mean gyro over the rest so far, and once the rest is longer
                                 than this it follows the gyro with this time constant (default 2 000 000) */
     uint32_t dt_max_us;      /* longer dt is clamped to this (default 100 000); at most INTEGRATE_Q16_MAX_DT_US */
+    q16_t rest_tilt;         /* and the accelerometer's 250 ms low-pass stays within this of where the rest began, g
+                                per axis (default 0.0025 = 0.14 deg of gravity direction): a slow turn is no rest */
 } ahrs_q16_settings_t;
 
 /* Filter state: caller-allocated, touch only through the functions. */
@@ -56,7 +58,7 @@ typedef struct {
     uint32_t acc_lo2, acc_hi2;           /* accepted |a|^2, counts^2 */
     uint32_t rest_lo2, rest_hi2;
     int32_t max_err2;                    /* (sin max error)^2, Q30; 0 = off */
-    int32_t rest_rate25;
+    int32_t rest_rate25, rest_tilt26;   /* rest_tilt26: g x 2^26 */
     uint32_t rest_k_us;                  /* 2^31 / rest_tau_us (Q31 per us) */
     uint32_t startup_us, recovery_after_us, recovery_us, rest_time_us, rest_tau_us, dt_max_us;
     int32_t gyro_scale;
@@ -65,6 +67,9 @@ typedef struct {
     /* dynamic state */
     int32_t bias31[3];                   /* gyro bias, rad/s x 2^31 */
     int32_t corr25[3];                   /* accelerometer correction (rad/s x 2^25), for the next interval */
+    int32_t acc_lp26[3], acc_ref26[3];   /* accelerometer low-pass (250 ms) and its value where the rest began, g x 2^26 */
+    uint32_t lp_time;                    /* us of low-pass so far, up to its 250 ms time constant */
+    int64_t rest_sum[3];                 /* gyro rate25 x us over the rest window until it is confirmed */
     uint32_t startup_left, recovery_left, reject_time, rest_time;
     uint32_t flags;
     int32_t accel_q14[3];                /* last accelerometer sample, g x 2^14 */
