@@ -78,7 +78,7 @@ def run_all(profiles: List[Tuple[str, float, float]], seed: int, console: Consol
                                 "incl_settled": settled["inclination_rms_deg"]}
             line.append(f"{e.key} {time.perf_counter() - t0:.1f}s")
         console.print(f"[dim]{prof}: {len(r)} samples at {rate:g} Hz ({dur:g} s), seed {seed}; "
-                      + ", ".join(line) + "[/dim]")
+                      + ", ".join(line) + "[/dim]", soft_wrap=True)
     return res, seconds, entries
 
 
@@ -110,12 +110,12 @@ def print_tables(res: Results, entries: List[C.Entry], console: Console) -> None
         t.add_column("filter")
         for p in profs:
             t.add_column(p, justify="right")
-        best = {p: min(res[p][e.key][key] for e in entries) for p in profs}
+        best = {p: fmt(min(res[p][e.key][key] for e in entries)) for p in profs}
         for e in entries:
             cells = []
             for p in profs:
-                v = res[p][e.key][key]
-                cells.append(f"[bold green]{fmt(v)}[/bold green]" if v == best[p] else fmt(v))
+                v = fmt(res[p][e.key][key])
+                cells.append(f"[bold green]{v}[/bold green]" if v == best[p] else v)
             t.add_row(e.label + ("" if e.default else " *"), *cells)
         console.print(t)
 
@@ -132,13 +132,13 @@ def markdown(res: Results, entries: List[C.Entry], seed: int, profiles: List[Tup
     for key, title in METRICS:
         lines += [f"## {title}", "", "| filter | " + " | ".join(profs) + " |",
                   "|---|" + "---:|" * len(profs)]
-        best = {p: min(res[p][e.key][key] for e in entries) for p in profs}
+        best = {p: fmt(min(res[p][e.key][key] for e in entries)) for p in profs}
         for e in entries:
-            cells = [f"**{fmt(res[p][e.key][key])}**" if res[p][e.key][key] == best[p] else fmt(res[p][e.key][key])
-                     for p in profs]
+            shown = [fmt(res[p][e.key][key]) for p in profs]
+            cells = [f"**{v}**" if v == best[p] else v for p, v in zip(profs, shown)]
             lines.append(f"| {e.label}{'' if e.default else ' *'} | " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["Best per profile in bold. * = not the library's defaults (a documented configuration, labelled).", ""]
+    lines += ["Best per profile (as shown) in bold. * = not the library's defaults (a documented configuration, labelled).", ""]
     lines += ["## Filters", "", "| filter | configuration | run time (s, all profiles) |", "|---|---|---:|"]
     for e in entries:
         lines.append(f"| {e.label} | {e.config} | {seconds[e.key]:.2f} |")
@@ -167,9 +167,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     t0 = time.perf_counter()
     res, seconds, entries = run_all(profiles, a.seed, console)
     print_tables(res, entries, console)
-    console.print("* = not the library's defaults (labelled configuration); best per profile in green")
+    console.print("* = not the library's defaults (labelled configuration); best per profile in green",
+                  soft_wrap=True)
     for v in verdict(res):
-        console.print(v)
+        console.print(v, soft_wrap=True)
     r0 = sim.simulate(profiles[0][0], profiles[0][1], 0.01)
     fusion_cfg = C.fusion_settings(r0)
     if a.out:
