@@ -2,7 +2,7 @@
 # The competitor libraries are the bench extra of host/pyproject.toml, installed into .venv on first use.
 BENCH_PY_STAMP := $(BUILD)/.bench-extra-installed
 $(BENCH_PY_STAMP): host/pyproject.toml $(VENV_STAMP)
-	@bash scripts/ensure-venv.sh $(VENV) $(PYTHON) dev,bench
+	@bash scripts/ensure-extra.sh $(VENV) bench
 	@mkdir -p $(@D) && touch $@
 
 .PHONY: bench-compare bench-host
