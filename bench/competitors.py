@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -96,7 +96,7 @@ def dt_seconds(t_us: ArrayLike) -> F64:
     return dt
 
 
-def fusion_units(gyro_rads: ArrayLike, accel_ms2: ArrayLike) -> tuple:
+def fusion_units(gyro_rads: ArrayLike, accel_ms2: ArrayLike) -> Tuple[F64, F64]:
     """SI (rad/s, m/s^2) -> Fusion's units (deg/s, g), float64."""
     return np.degrees(np.asarray(gyro_rads, np.float64)), np.asarray(accel_ms2, np.float64) / G
 
