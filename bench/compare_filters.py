@@ -138,7 +138,8 @@ def markdown(res: Results, entries: List[C.Entry], seed: int, profiles: List[Tup
             cells = [f"**{v}**" if v == best[p] else v for p, v in zip(profs, shown)]
             lines.append(f"| {e.label}{'' if e.default else ' *'} | " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["Best per profile (as shown) in bold. * = not the library's defaults (a documented configuration, labelled).", ""]
+    lines += ["Best per profile (as shown) in bold. * = not the library's defaults (a documented configuration, "
+              "labelled).", ""]
     lines += ["## Filters", "", "| filter | configuration | run time (s, all profiles) |", "|---|---|---:|"]
     for e in entries:
         lines.append(f"| {e.label} | {e.config} | {seconds[e.key]:.2f} |")
