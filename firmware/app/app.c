@@ -272,7 +272,7 @@ static void handle_command(app_t *a, const imuq_frame_t *f)
         a->streaming = false;
         break;
     case IMUQ_FT_CALIBRATE:
-        if (imuq_unpack_u16(f->payload, f->len, &v16) != 0 || v16 == 0u) {
+        if (imuq_unpack_u16(f->payload, f->len, &v16) != 0) {
             res = IMUQ_ACK_BAD_ARG;
         } else if (a->cal_left != 0u || a->cal_pending != 0u || a->sensor != IMUQ_SENSOR_OK) {
             res = IMUQ_ACK_BUSY;
@@ -295,7 +295,7 @@ static void handle_command(app_t *a, const imuq_frame_t *f)
         return;
     }
     if (f->type == IMUQ_FT_CALIBRATE) {
-        calibration_request(a, v16);
+        calibration_request(a, v16 != 0u ? v16 : FW_CAL_DEFAULT_MS);
     } else if (f->type == IMUQ_FT_QUERY) {
         send_hello(a, IMUQ_HELLO_QUERY);
         send_status(a, hal_micros());

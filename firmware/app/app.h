@@ -24,6 +24,9 @@
 #ifndef FW_BOOT_CAL_MS
 #define FW_BOOT_CAL_MS 1000u /* boot gyro-bias calibration window; the bias is kept only if still throughout */
 #endif
+#ifndef FW_CAL_DEFAULT_MS
+#define FW_CAL_DEFAULT_MS FW_BOOT_CAL_MS /* CALIBRATE with duration 0 (PROTOCOL.md: 0 = device default) */
+#endif
 #ifndef FW_CAL_ACCEL_SPAN_MG
 #define FW_CAL_ACCEL_SPAN_MG 30u /* a calibration is kept only if no accel axis moved more than this (mg) */
 #endif
