@@ -1,10 +1,11 @@
 """A device session: transport + protocol receiver; events with link statistics, protocol-mismatch detection,
-commands with acknowledgement."""
+reconnection, commands with acknowledgement."""
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
-from typing import Iterator, List, Optional
+from typing import Iterator, List, Optional, Union
 
 from . import protocol as P
 from .errors import CliError
@@ -13,6 +14,27 @@ from .transport import LinkError, Transport
 # no valid frame after this many bytes (or this long while bytes keep coming): not our protocol / wrong baud
 MISMATCH_BYTES = 4096
 MISMATCH_SECONDS = 3.0
+# a device in text mode answers a command with a log line instead of an ACK frame (firmware/app/app.c send_ack)
+TEXT_ACK = re.compile(rb"# ack 0x([0-9a-fA-F]{2}) result (\d+)\r?\n")
+# with reconnect=True: try to reopen the port this often, give up (LinkError) after this long
+RECONNECT_INTERVAL_S = 0.5
+RECONNECT_GIVE_UP_S = 30.0
+
+
+@dataclass
+class LinkLost:
+    """The link died (Session(reconnect=True) keeps trying to reopen it); message says how."""
+    message: str
+
+
+@dataclass
+class Reconnected:
+    """The link is back after down_s seconds; frames the device sent meanwhile show up as a sequence gap."""
+    down_s: float
+    count: int  # reconnections so far
+
+
+Event = Union[P.Event, LinkLost, Reconnected]
 
 
 class ProtocolMismatch(CliError):
@@ -59,12 +81,17 @@ class Session:
     """Reads the device: events() yields protocol events; send() writes commands (own sequence numbers)."""
 
     def __init__(self, url: str, baud: int = 921600, timeout: float = 0.1, reconnect: bool = False,
-                 mismatch_bytes: int = MISMATCH_BYTES, mismatch_seconds: float = MISMATCH_SECONDS) -> None:
+                 mismatch_bytes: int = MISMATCH_BYTES, mismatch_seconds: float = MISMATCH_SECONDS,
+                 reconnect_give_up_s: float = RECONNECT_GIVE_UP_S) -> None:
         self.url = url
         self.transport = Transport(url, baud=baud, timeout=timeout)
         self.rx = P.Receiver()
         self.reconnect = reconnect
         self.reconnects = 0
+        self.reconnect_give_up_s = reconnect_give_up_s
+        self.down_since: Optional[float] = None  # the link is down (reconnect=True), since then
+        self._down_message = ""
+        self._next_try = 0.0
         self.mismatch_bytes = mismatch_bytes
         self.mismatch_seconds = mismatch_seconds
         self.tx_seq = 0
@@ -72,7 +99,9 @@ class Session:
         self.first_byte_at: Optional[float] = None
         self._sample = bytearray()
         self.rate = RateMeter()
-        self._backlog: List[P.Event] = []
+        self._backlog: List[Event] = []
+        self._check_mismatch = True
+        self._tap: Optional[bytearray] = None  # command(): a copy of the bytes received, for text-mode ACK lines
 
     def close(self) -> None:
         self.transport.close()
@@ -84,24 +113,31 @@ class Session:
         self.close()
 
     # ---- receiving ----
-    def poll(self) -> List[P.Event]:
-        """Reads what has arrived (waits at most the transport timeout) and returns the decoded events."""
+    def poll(self) -> List[Event]:
+        """Reads what has arrived (waits at most the transport timeout) and returns the decoded events. With
+        reconnect=True a dead link gives a LinkLost event, then reopening is tried every RECONNECT_INTERVAL_S
+        (Reconnected when it is back; LinkError after reconnect_give_up_s)."""
+        if self.down_since is not None:
+            return self._try_reconnect()
         try:
             data = self.transport.read()
-        except LinkError:
+        except LinkError as exc:
             if not self.reconnect:
                 raise
-            self.transport.reconnect()
-            self.reconnects += 1
-            self.rx.decoder.reset()
-            return []
+            self.down_since = time.monotonic()
+            self._down_message = str(exc)
+            self._next_try = self.down_since
+            self.rx.decoder.reset()  # a frame cut by the link's death must not join the first bytes after it
+            return [LinkLost(str(exc))]
         if not data:
             return []
         now = time.monotonic()
         if self.first_byte_at is None:
             self.first_byte_at = now
+        if self._tap is not None:
+            self._tap += data
         events = self.rx.feed(data)
-        if self.rx.link.frames == 0:
+        if self._check_mismatch and self.rx.link.frames == 0:
             if len(self._sample) < 512:
                 self._sample += data[:512 - len(self._sample)]
             if self.rx.link.bytes >= self.mismatch_bytes or (
@@ -112,9 +148,27 @@ class Session:
                 self.rate.add(now)
         return events
 
-    def events(self, duration: Optional[float] = None, idle_timeout: Optional[float] = 5.0) -> Iterator[P.Event]:
+    def _try_reconnect(self) -> List[Event]:
+        assert self.down_since is not None
+        now = time.monotonic()
+        if now < self._next_try:
+            time.sleep(min(self.transport.timeout, self._next_try - now))
+            return []
+        try:
+            self.transport.open()
+        except LinkError as exc:
+            if now - self.down_since >= self.reconnect_give_up_s:
+                raise LinkError(f"{self._down_message}; could not reconnect within "
+                                f"{self.reconnect_give_up_s:g} s: {exc}") from None
+            self._next_try = now + RECONNECT_INTERVAL_S
+            return []
+        down_s, self.down_since = now - self.down_since, None
+        self.reconnects += 1
+        return [Reconnected(down_s, self.reconnects)]
+
+    def events(self, duration: Optional[float] = None, idle_timeout: Optional[float] = 5.0) -> Iterator[Event]:
         """Events until duration seconds have passed (forever if None); LinkError after idle_timeout seconds
-        without a byte."""
+        without a byte (not counting the time the link is down while reconnecting)."""
         end = None if duration is None else time.monotonic() + duration
         backlog, self._backlog = self._backlog, []
         for ev in backlog:
@@ -124,7 +178,7 @@ class Session:
             for ev in self.poll():
                 yield ev
             now = time.monotonic()
-            if self.rx.link.bytes != last_bytes:
+            if self.rx.link.bytes != last_bytes or self.down_since is not None:
                 last_bytes, last_change = self.rx.link.bytes, now
             elif idle_timeout is not None and now - last_change > idle_timeout:
                 hint = "" if self.rx.link.frames else " (is it an imuq device? right port?)"
@@ -140,22 +194,39 @@ class Session:
         return seq
 
     def command(self, msg: P.Message, timeout: float = 2.0) -> P.Ack:
-        """Sends a command and waits for its ACK (CliError if none arrives or the device refuses it)."""
+        """Sends a command and waits for its ACK (CliError if none arrives or the device refuses it). A device in
+        text mode answers with an '# ack 0x<type> result <n>' line instead (no sequence number): accepted too, so
+        e.g. SET_TEXT_MODE 0 works on a device streaming text."""
         # a 0x00 first: ends any partial frame the device may hold
         self.transport.write(b"\x00")
         seq = self.send(msg)
         end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            batch = self.poll()
-            self._backlog += batch
-            for ev in batch:
-                if isinstance(ev, P.Ack) and ev.cmd_seq == seq and ev.cmd_type == msg.TYPE:
-                    if ev.result != P.ACK_OK:
-                        raise CliError(f"device refused {P.FrameType(msg.TYPE).name}: "
-                                       f"{P.ACK_NAMES.get(ev.result, ev.result)}")
-                    return ev
-        raise CliError(f"no acknowledgement from {self.url} within {timeout:g} s for "
-                       f"{P.FrameType(msg.TYPE).name} (is it an imuq device, at the right baud rate?)")
+        name = P.FrameType(msg.TYPE).name
+        text = bytearray()
+        self._tap, self._check_mismatch = text, False  # the ACK decides here, text or not
+        try:
+            while time.monotonic() < end:
+                batch = self.poll()
+                self._backlog += batch
+                result = None
+                for ev in batch:
+                    if isinstance(ev, P.Ack) and ev.cmd_seq == seq and ev.cmd_type == msg.TYPE:
+                        result = ev.result
+                        break
+                if result is None:
+                    for m in TEXT_ACK.finditer(text):
+                        if int(m.group(1), 16) == msg.TYPE:
+                            result = int(m.group(2))
+                            break
+                    del text[:max(0, len(text) - 64)]  # keep a line split across reads
+                if result is not None:
+                    if result != P.ACK_OK:
+                        raise CliError(f"device refused {name}: {P.ACK_NAMES.get(result, result)}")
+                    return P.Ack(msg.TYPE, result, seq)
+        finally:
+            self._tap, self._check_mismatch = None, True
+        raise CliError(f"no acknowledgement from {self.url} within {timeout:g} s for {name} "
+                       f"(is it an imuq device, at the right baud rate?)")
 
     def wait_hello(self, timeout: float = 2.0) -> Optional[P.Hello]:
         """The device's HELLO: the one already received, else asks with QUERY."""

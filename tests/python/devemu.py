@@ -205,11 +205,7 @@ class DeviceEmulator:
             return
         self.commands.append(msg)
         self.held = False
-        if self.text_mode:
-            if isinstance(msg, P.SetTextMode):
-                self.text_mode = msg.enabled
-            self._write(f"# ack {P.FrameType(fr.type).name} ok\r\n".encode())
-            return
+        was_text = self.text_mode  # the firmware answers in the mode it was in (send_ack before the switch)
         result = P.ACK_OK
         if isinstance(msg, P.SetRate):
             if msg.rate_hz == 0 or msg.rate_hz > 1000:
@@ -228,8 +224,11 @@ class DeviceEmulator:
             self._calibrating = True
         elif not isinstance(msg, (P.Query, P.Reset)):
             result = P.ACK_UNKNOWN
-        self._write(self._frame(P.Ack(fr.type, result, fr.seq)))
-        if isinstance(msg, P.Query):
+        if was_text:  # as firmware/app/app.c send_ack in text mode
+            self._write(f"# ack 0x{fr.type:02x} result {result}\r\n".encode())
+        else:
+            self._write(self._frame(P.Ack(fr.type, result, fr.seq)))
+        if isinstance(msg, P.Query) and not was_text:
             self._write(self._frame(self.hello(P.HELLO_QUERY)))
             self._write(self._frame(self._status(int(self._n * 1e6 / self.rate_hz))))
         elif isinstance(msg, P.Reset):

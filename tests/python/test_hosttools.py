@@ -200,6 +200,14 @@ def test_send_commands() -> None:
         assert r.returncode == 2 and "device refused SET_RATE: bad argument" in r.stderr
         r = imuq("send", emu.path, "text", "on")
         assert r.returncode == 0 and emu.text_mode
+        # a device in text mode answers with '# ack 0x<type> result <n>' lines: commands still work, and
+        # 'text off' gets it back to binary frames (no "text mode" protocol-mismatch error on the way)
+        r = imuq("send", emu.path, "rate", "300")
+        assert r.returncode == 0 and "ok: SET_RATE 300" in r.stdout and emu.rate_hz == 300, r.stderr
+        r = imuq("send", emu.path, "rate", "5000")
+        assert r.returncode == 2 and "device refused SET_RATE: bad argument" in r.stderr
+        r = imuq("send", emu.path, "text", "off")
+        assert r.returncode == 0 and "ok: SET_TEXT_MODE off" in r.stdout and not emu.text_mode, r.stderr
 
 
 def test_send_argument_errors() -> None:
