@@ -9,6 +9,7 @@ from rich.table import Table
 from rich.text import Text
 
 from . import protocol as P
+from .session import LinkLost, Reconnected
 from .telemetry import euler_deg
 
 
@@ -20,8 +21,10 @@ class LiveState:
         self.status: Optional[P.Status] = None
         self.last_text = ""
         self.resets = 0
+        self.link_down: Optional[str] = None  # why, while reconnecting
+        self.reconnects = 0
 
-    def update(self, ev: P.Event) -> None:
+    def update(self, ev: object) -> None:
         if isinstance(ev, P.Orientation):
             self.orientation = ev
         elif isinstance(ev, P.Status):
@@ -30,6 +33,11 @@ class LiveState:
             self.last_text = ev.text
         elif isinstance(ev, P.DeviceReset):
             self.resets += 1
+        elif isinstance(ev, LinkLost):
+            self.link_down = ev.message
+        elif isinstance(ev, Reconnected):
+            self.link_down = None
+            self.reconnects = ev.count
 
 
 def render(state: LiveState, rx: P.Receiver, rate_hz: float, url: str, elapsed: float) -> Group:
@@ -44,6 +52,9 @@ def render(state: LiveState, rx: P.Receiver, rate_hz: float, url: str, elapsed: 
     link.add_row("lost (seq gaps)", f"{st.lost}", "CRC errors", f"{lk.crc_errors}",
                  "framing errors", f"{lk.cobs_errors + lk.short_frames + lk.oversize}")
     link.add_row("device resets", f"{st.resets}", "malformed", f"{st.malformed}", "unknown", f"{st.unknown}")
+    if state.reconnects or state.link_down:
+        link.add_row("reconnections", f"{state.reconnects}", "link", "DOWN, reconnecting" if state.link_down
+                     else "up", "", "")
     att = Table(show_header=True, header_style="bold", box=None)
     for c in ("t [s]", "qw", "qx", "qy", "qz", "roll°", "pitch°", "yaw°", "flags"):
         att.add_column(c, justify="right")
@@ -61,6 +72,8 @@ def render(state: LiveState, rx: P.Receiver, rate_hz: float, url: str, elapsed: 
     else:
         stat = Text("status: none yet", style="dim")
     parts = [head, Panel(link, title="link"), Panel(att, title="orientation"), stat]
+    if state.link_down:
+        parts.append(Text(state.link_down, style="bold red"))
     if state.last_text:
         parts.append(Text(f"log: {state.last_text}", style="italic"))
     return Group(*parts)

@@ -1,4 +1,5 @@
-"""Flight log writer: orientation CSV (t,qw,qx,qy,qz,flags,seq) and optional raw-sample CSV, flushed per record."""
+"""Flight log writer: orientation CSV (t,qw,qx,qy,qz,flags,seq) and optional raw-sample CSV, flushed per record;
+'#' lines record the hello, device resets, sequence gaps, the device's text lines and link losses."""
 from __future__ import annotations
 
 import os
@@ -7,6 +8,7 @@ from typing import Optional
 
 from . import protocol as P
 from .errors import CliError
+from .session import LinkLost, Reconnected
 from .telemetry import Unwrapper, accel_m_s2, gyro_rad_s
 
 ORIENTATION_COLUMNS = "t,qw,qx,qy,qz,flags,seq"
@@ -78,7 +80,14 @@ class FlightLog:
             w.line(cols)
         self._started = True
 
-    def add(self, ev: P.Event) -> None:
+    def comment(self, text: str) -> None:
+        """A '# ' line in both files (one line: line breaks in text become spaces)."""
+        line = "# " + " ".join(text.splitlines())
+        for w in (self.out, self.raw):
+            if w is not None:
+                w.line(line)
+
+    def add(self, ev: object) -> None:
         if not self._started:
             self.start(None, "?")
         if isinstance(ev, P.Orientation):
@@ -100,9 +109,13 @@ class FlightLog:
             self.hello = ev.hello
             self._t.reset()
             self._t_raw.reset()
-            for w in (self.out, self.raw):
-                if w is not None:
-                    w.line(f"# device reset: hello: {ev.hello.describe()}")
+            self.comment(f"device reset: hello: {ev.hello.describe()}")
+        elif isinstance(ev, P.Text):
+            self.comment(f"device: {ev.text}")  # e.g. the calibration windows a bit-exact replay needs
+        elif isinstance(ev, LinkLost):
+            self.comment(f"{ev.message}; reconnecting")
+        elif isinstance(ev, Reconnected):
+            self.comment(f"link back after {ev.down_s:.1f} s (reconnection {ev.count})")
 
     def close(self) -> None:
         self.out.close()

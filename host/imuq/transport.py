@@ -1,9 +1,8 @@
-"""Serial transports: open any pyserial URL (device, socket://, loop://, pty) with clear errors, read, reconnect."""
+"""Serial transports: open any pyserial URL (device, socket://, loop://, pty) with clear errors, read, write."""
 from __future__ import annotations
 
 import errno
 import os
-import time
 from typing import Any, Optional
 
 import serial
@@ -110,21 +109,6 @@ class Transport:
                 port.close()
             except (serial.SerialException, OSError):
                 pass
-
-    def reconnect(self, give_up_s: float = 30.0, interval_s: float = 0.5) -> None:
-        """Reopens the link, retrying until give_up_s has passed (LinkError then)."""
-        self.close()
-        deadline = time.monotonic() + give_up_s
-        last = ""
-        while True:
-            try:
-                self.open()
-                return
-            except LinkError as exc:
-                last = str(exc)
-            if time.monotonic() >= deadline:
-                raise LinkError(f"could not reconnect to {self.url} within {give_up_s:g} s: {last}")
-            time.sleep(interval_s)
 
     def __enter__(self) -> "Transport":
         return self

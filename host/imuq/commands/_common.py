@@ -14,9 +14,10 @@ def add_link_args(p: argparse.ArgumentParser) -> None:
                    help="give up after S seconds without a byte from the device (default 5)")
 
 
-def summary_line(rx, records: int, elapsed: float) -> str:
+def summary_line(rx, records: int, elapsed: float, reconnects: int = 0) -> str:
     lk, st = rx.link, rx.stats
     rate = records / elapsed if elapsed > 0 else 0.0
     return (f"{records} orientation records in {elapsed:.1f} s ({rate:.1f} Hz); frames {st.frames}, "
             f"lost {st.lost} in {st.gaps} gaps, CRC errors {lk.crc_errors}, framing errors "
-            f"{lk.cobs_errors + lk.short_frames + lk.oversize}, device resets {st.resets}")
+            f"{lk.cobs_errors + lk.short_frames + lk.oversize}, device resets {st.resets}"
+            + (f", reconnections {reconnects}" if reconnects else ""))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .. import protocol as P
 from ..log import FlightLog
-from ..session import Session
+from ..session import LinkLost, Reconnected, Session
 from ..transport import LinkError
 from ._common import add_link_args, summary_line
 
@@ -27,6 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _summary(sess: Session, flight: FlightLog, t0: float) -> str:
+    return summary_line(sess.rx, flight.records, time.monotonic() - t0, sess.reconnects)
+
+
 def run(args: argparse.Namespace) -> int:
     flight = FlightLog(args.output, raw=args.raw)  # fails before the link is opened
     t0 = time.monotonic()
@@ -40,10 +44,15 @@ def run(args: argparse.Namespace) -> int:
             sess.wait_hello(timeout=min(1.0, args.timeout))
         flight.start(sess.rx.hello, args.port)
         last = 0.0
+        nl = "\n" if progress else ""  # end the progress line first
         for ev in sess.events(args.duration, idle_timeout=args.timeout):
             flight.add(ev)
             if isinstance(ev, P.DeviceReset):
-                print(f"\nimuq log: device reset noticed: {ev.hello.describe()}", file=sys.stderr)
+                print(f"{nl}imuq log: device reset noticed: {ev.hello.describe()}", file=sys.stderr)
+            elif isinstance(ev, LinkLost):
+                print(f"{nl}imuq log: {ev.message}; reconnecting", file=sys.stderr)
+            elif isinstance(ev, Reconnected):
+                print(f"{nl}imuq log: link back after {ev.down_s:.1f} s", file=sys.stderr)
             now = time.monotonic()
             if progress and now - last > 0.5:
                 last = now
@@ -57,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         if progress:
             print(file=sys.stderr)
         if sess is not None:
-            print(f"imuq log: {summary_line(sess.rx, flight.records, time.monotonic() - t0)}", file=sys.stderr)
+            print(f"imuq log: {_summary(sess, flight, t0)}", file=sys.stderr)
         raise LinkError(f"{exc}; {args.output} holds the {flight.records} complete records received") from None
     finally:
         flight.close()
@@ -67,5 +76,5 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     raw = f" and {flight.raw_records} raw samples to {flight.raw_path}" if args.raw else ""
     print(f"imuq log: wrote {flight.records} records to {args.output}{raw}", file=sys.stderr)
-    print(f"imuq log: {summary_line(sess.rx, flight.records, time.monotonic() - t0)}", file=sys.stderr)
+    print(f"imuq log: {_summary(sess, flight, t0)}", file=sys.stderr)
     return 0

@@ -7,7 +7,7 @@ import sys
 import time
 
 from .. import protocol as P
-from ..session import Session
+from ..session import LinkLost, Reconnected, Session
 from ..telemetry import Unwrapper, euler_deg
 from ._common import add_link_args, summary_line
 
@@ -33,6 +33,10 @@ def _jsonl(sess: Session, args: argparse.Namespace) -> int:
             print(f"imuq stream: device reset: {ev.hello.describe()}", file=sys.stderr)
         elif isinstance(ev, P.SequenceGap):
             print(f"imuq stream: {ev.lost} frames lost before seq {ev.got}", file=sys.stderr)
+        elif isinstance(ev, LinkLost):
+            print(f"imuq stream: {ev.message}; reconnecting", file=sys.stderr)
+        elif isinstance(ev, Reconnected):
+            print(f"imuq stream: link back after {ev.down_s:.1f} s", file=sys.stderr)
         elif isinstance(ev, P.Orientation):
             w, x, y, z = ev.quat
             r, p, yw = euler_deg(w, x, y, z)
@@ -80,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
             n = _jsonl(sess, args) if args.jsonl else _live(sess, args, t0)
         except KeyboardInterrupt:
             pass
-        print(f"imuq stream: {summary_line(sess.rx, sess.rx.stats.by_type.get('orientation', 0), time.monotonic() - t0)}",
+        n_ori = sess.rx.stats.by_type.get("orientation", 0)
+        print(f"imuq stream: {summary_line(sess.rx, n_ori, time.monotonic() - t0, sess.reconnects)}",
               file=sys.stderr)
     return 0
