@@ -16,12 +16,13 @@ from .errors import CliError  # noqa: E402
 
 def read_csv(path: Path) -> Dict[str, np.ndarray]:
     """Columns of a CSV with one header line (lines starting with '#' are skipped), plus "_lost": frames lost
-    just before each row, from the "# lost N frames" lines that imuq log writes for every sequence gap."""
+    just before each row, from the "# lost N frames" lines that imuq log writes for every sequence gap, and
+    "_reset": True for the first row after a "# device reset" line (the device's time starts again there)."""
     try:
         all_lines = [ln for ln in Path(path).read_text().splitlines() if ln.strip()]
     except OSError as exc:
         raise CliError(f"cannot read {path}: {exc.strerror}") from None
-    lines, lost_rows, pending = [], [], 0
+    lines, lost_rows, reset_rows, pending, reset = [], [], [], 0, False
     for ln in all_lines:
         if ln.startswith("#"):
             if ln.startswith("# lost "):
@@ -29,22 +30,27 @@ def read_csv(path: Path) -> Dict[str, np.ndarray]:
                     pending += int(ln.split()[2])
                 except (IndexError, ValueError):
                     pass
+            elif ln.startswith("# device reset"):
+                reset = True
             continue
         lines.append(ln)
         lost_rows.append(pending)
-        pending = 0
+        reset_rows.append(reset)
+        pending, reset = 0, False
     if not lines:
         raise CliError(f"{path} has no header line")
     names = [c.strip() for c in lines[0].split(",")]
-    split = [(ln.split(","), lost) for ln, lost in zip(lines[1:], lost_rows[1:])]
-    rows = [r for r, _ in split if len(r) == len(names)]
-    lost = np.array([n for r, n in split if len(r) == len(names)], dtype=float)
+    split = [(ln.split(","), lost, rs) for ln, lost, rs in zip(lines[1:], lost_rows[1:], reset_rows[1:])]
+    rows = [r for r, _, _ in split if len(r) == len(names)]
+    lost = np.array([n for r, n, _ in split if len(r) == len(names)], dtype=float)
+    resets = np.array([rs for r, _, rs in split if len(r) == len(names)], dtype=bool)
     try:
         data = np.array(rows, dtype=float).reshape(len(rows), len(names))
     except ValueError as exc:
         raise CliError(f"{path}: not a numeric CSV ({exc})") from None
     out = {n: data[:, i] for i, n in enumerate(names)}
     out["_lost"] = lost
+    out["_reset"] = resets
     return out
 
 
@@ -78,6 +84,22 @@ def truth_at(t: np.ndarray, truth: Dict[str, np.ndarray]) -> np.ndarray:
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
+def joined_time(t: np.ndarray, resets: Optional[np.ndarray]) -> np.ndarray:
+    """Device time made to run on across device resets: after each reset the new boot's records follow the last
+    one before it, one typical record interval later (the device's clock restarted at boot)."""
+    t = np.asarray(t, dtype=float)
+    if resets is None or len(resets) != len(t) or not np.any(resets[1:]):
+        return t
+    steps = np.diff(t)
+    steps = steps[steps > 0]
+    step = float(np.median(steps)) if len(steps) else 0.0
+    out = t.copy()
+    for i in np.nonzero(resets)[0]:
+        if i > 0:
+            out[i:] += out[i - 1] + step - out[i]
+    return out
+
+
 def rate_and_drops(t: np.ndarray, lost_rows: Optional[np.ndarray], bin_s: float = 1.0):
     """Per-bin output rate (records/s) and frames lost per bin (lost_rows: frames lost before each row, as
     counted by the receiver; the seq column alone can't tell, since raw/status frames share the numbering)."""
@@ -97,7 +119,11 @@ def plot_flight(log: Dict[str, np.ndarray], truth: Optional[Dict[str, np.ndarray
     for c in ("t", "qw", "qx", "qy", "qz"):
         if c not in log:
             raise CliError(f"the log has no column {c!r} (expected t,qw,qx,qy,qz)")
-    t = log["t"]
+    t_dev = log["t"]
+    resets = log.get("_reset")
+    t = joined_time(t_dev, resets)
+    reset_at = [float(t[i]) for i in np.nonzero(resets)[0] if i > 0] if resets is not None and \
+        len(resets) == len(t) else []
     q = np.stack([log["qw"], log["qx"], log["qy"], log["qz"]], axis=1)
     n_ax = 4 if truth is not None else 3
     fig, axes = plt.subplots(n_ax, 1, figsize=(11, 2.6 * n_ax + 0.6), sharex=True)
@@ -123,12 +149,19 @@ def plot_flight(log: Dict[str, np.ndarray], truth: Optional[Dict[str, np.ndarray
     ax2.bar(tb, drops, width=0.8, align="edge", color="tab:red", alpha=0.5, label="frames lost")
     ax2.set_ylabel("lost per s")
     if truth is not None:
-        err = angle_error_deg(q, truth_at(t, truth))
+        err = angle_error_deg(q, truth_at(t_dev, truth))  # truth is in device time (a replay: same)
         ax = axes[3]
         ax.plot(t, err, color="tab:red", lw=1)
         ax.set_ylabel("error [deg]")
         ax.set_title(f"error vs truth: rms {np.sqrt(np.mean(err ** 2)):.3f} deg, max {np.max(err):.3f} deg")
-    axes[-1].set_xlabel("t [s]")
+    for ax in axes:
+        for x in reset_at:
+            ax.axvline(x, color="black", ls="--", lw=0.8)
+    if reset_at:
+        axes[0].text(reset_at[0], 1.0, " device reset", transform=axes[0].get_xaxis_transform(), va="top",
+                     fontsize=8)
+    axes[-1].set_xlabel("t [s]" + (" (device time; each boot after a device reset follows the last)"
+                                   if reset_at else ""))
     fig.suptitle(title)
     fig.tight_layout()
     return fig

@@ -4,18 +4,17 @@ quaternions bit for bit, and the orientation is close to the profile's truth."""
 from __future__ import annotations
 
 import math
-import re
 from typing import Dict, List, Tuple
 
 import numpy as np
 import pytest
 
+import fwcheck
 import fwqemu
 from conftest import image
 from imuq import eval as ev
 from imuq import fwprofile
 from imuq import protocol as P
-from imuq._native import fwreplay
 
 BOARDS = ["qemu-m3", "qemu-m0"]
 N_SAMPLES = 7000  # 7 s of the 5.2 s test profile at 1 kHz: every segment, and the repeat
@@ -76,36 +75,19 @@ def test_commands_answered(run):
     assert len(t) > 100 and set(np.diff(t)[1:]) == {5000}
 
 
-def _calibrations(msgs: List[P.Message], t_index: Dict[int, int]) -> Tuple[List[Tuple[int, int, bool]], List[int]]:
-    wins, results, start = [], [], None
-    for m in msgs:
-        if not isinstance(m, P.Text):
-            continue
-        if mm := re.match(r"cal start (\d+) samples (\d+)", m.text):
-            start = t_index[int(mm.group(1))]
-        elif mm := re.match(r"cal end (\d+) result (-?\d+)", m.text):
-            assert start is not None
-            wins.append((start, t_index[int(mm.group(1))], "restored" in m.text))
-            results.append(int(mm.group(2)))
-            start = None
-    return wins, results
-
-
 def test_bit_exact_replay_and_truth(run):
     board, msgs, _, _ = run
     hello = msgs[0]
     raws = [m for m in msgs if isinstance(m, P.RawSample)]
-    t = np.array([r.t_us for r in raws], dtype=np.int64)
     raw = np.array([[r.ax, r.ay, r.az, r.gx, r.gy, r.gz] for r in raws], dtype=np.int16)
-    dt = np.empty(len(t), dtype=np.uint32)
-    dt[0] = 1_000_000 // hello.sample_rate_hz
-    dt[1:] = np.diff(t)
-    t_index = {int(v): i for i, v in enumerate(t)}
-    wins, fw_results = _calibrations(msgs, t_index)
+    texts = [m.text for m in msgs if isinstance(m, P.Text)]
+    rep = fwcheck.replay([r.t_us for r in raws], raw, hello.gyro_range, hello.accel_range, hello.sample_rate_hz,
+                         texts)
+    t_index, wins = rep.t_index, rep.windows
     assert len(wins) == 2 and wins[0] == (0, 999, False), wins  # boot calibration, then the CALIBRATE command
-    assert fw_results[0] == 1000, "the boot calibration (device still) must succeed"
-    q, flags, results = fwreplay.replay_q16(raw, dt, hello.gyro_range, hello.accel_range, wins)
-    assert results == fw_results
+    assert rep.fw_results[0] == 1000, "the boot calibration (device still) must succeed"
+    assert rep.results == rep.fw_results
+    q, flags = rep.q, rep.flags
 
     ori = [m for m in msgs if isinstance(m, P.Orientation) and m.t_us in t_index]
     assert len(ori) > 600
