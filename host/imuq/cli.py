@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from typing import Optional, Sequence
 
 from . import __version__, commands
 from .errors import CliError
-
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,6 +26,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    try:
+        status = _run(argv)
+        sys.stdout.flush()  # inside the try: output still buffered can meet a closed pipe too
+        return status
+    except BrokenPipeError:
+        # The reader of our output went away (`imuq eval ... | head -1`): stop quietly. As the Python docs'
+        # "Note on SIGPIPE" says, point stdout at devnull so the interpreter's last flush cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+
+
+def _run(argv: Optional[Sequence[str]]) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     func = getattr(args, "func", None)
