@@ -79,9 +79,10 @@ def test_constant_rate_through_replay(dps: float, n: int, rng: int) -> None:
     t = np.arange(n + 1) * 1e-3
     gyro = np.tile(AXIS * dps * DEG, (n + 1, 1))
     counts = replay.quantise(gyro, np.zeros_like(gyro), rng, 16)[:, 3:6].astype(np.float64)
-    fed = counts[0] * (rng / 32768.0) * DEG  # the library's scale convention: full scale / 32768 per count
+    per = DEG / {250: 131.0, 500: 65.5, 1000: 32.8, 2000: 16.4}[rng]  # the datasheet sensitivity (sensor.h)
+    fed = counts[0] * per
     for arith in ("q16", "f32"):
-        q = replay.estimate(t, gyro if arith == "f32" else counts * (rng / 32768.0) * DEG,
+        q = replay.estimate(t, gyro if arith == "f32" else counts * per,
                             np.zeros_like(gyro), arith, "gyro", rng, 16)
         ref = constant_truth(fed if arith == "q16" else AXIS * dps * DEG, n * 1e-3)
         limit = 0.05 if dps > 1 else 0.01
@@ -138,8 +139,26 @@ def _run_profile(profile: str, seconds: float, seed: int = 1) -> dict:
             "diff": ev.evaluate(q16 / 65536.0, f32.astype(np.float64))}
 
 
-@pytest.mark.xfail(strict=True, reason="not met yet: inclination RMS 0.86 deg (q16 and f32) on drone 60 s seed 1; "
-                   "linear acceleration inside the 1 g +- 10 % window dominates (0.45..0.95 deg even noise-free)")
+def test_filter_is_exact_on_consistent_data() -> None:
+    """Drone manoeuvres (up to ~1000 deg/s), ideal sensor, no linear acceleration: gyro and accelerometer agree,
+    so the filter must add no error of its own. The accelerometer is compared with the attitude *predicted to the
+    same instant* (gyro step first); comparing it with the previous sample's attitude lags 1 ms (1 deg at
+    1000 deg/s) and cost 0.1 deg RMS here."""
+    s = sim.Simulator("drone", 1000, 20.0, 1, False, 2000, 16)
+    s.motion.accel_sines = []
+    s.motion.bursts = []
+    r = s.next(20_000)
+    raw = np.hstack([r.raw_accel, r.raw_gyro]).astype(np.int16)
+    dt = replay.dt_from_t_us(r.t_us)
+    q16, _ = A.ahrs_q16_run(raw, dt, 2000, 16)
+    f32, _ = A.ahrs_f32_run(raw, dt, 2000, 16)
+    assert ev.evaluate(q16 / 65536.0, r.truth_q)["inclination_rms_deg"] <= 0.01
+    assert ev.evaluate(f32.astype(np.float64), r.truth_q)["inclination_rms_deg"] <= 0.01
+
+
+@pytest.mark.xfail(strict=True, reason="not met: inclination RMS 0.82 deg (q16 and f32) on drone 60 s seed 1; the "
+                   "error budget (docs/FILTER.md): hover linear acceleration 0.66, gyro scale error on flips 0.51, "
+                   "bias learning in flight 0.21 deg")
 def test_drone_profile_inclination() -> None:
     res = _run_profile("drone", 60.0)
     assert res["q16"]["inclination_rms_deg"] <= 0.5
@@ -168,7 +187,8 @@ def test_sensor_scale_is_exact() -> None:
     from fractions import Fraction
     for dps in A.GYRO_RANGES_DPS:
         s = A.gyro_scale(dps)
-        exact = Fraction(dps) * Fraction(math.pi) / 180 * 2 ** 25  # pi as the double: error < 1e-16 relative
+        lsb = {250: Fraction(131), 500: Fraction(131, 2), 1000: Fraction(164, 5), 2000: Fraction(82, 5)}[dps]
+        exact = Fraction(math.pi) / 180 / lsb * 2 ** 40  # pi as the double: error < 1e-16 relative
         assert abs(Fraction(s) - exact) <= Fraction(1, 2) + exact * Fraction(1, 10 ** 15)
         for c in (-32768, -32767, -1, 0, 1, 13, 32767):
             v = A.gyro_to_rate25(c, dps)
