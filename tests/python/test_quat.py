@@ -203,11 +203,11 @@ def test_slerp_q16_matches_float64(af, bf, t) -> None:
     assert np.max(np.abs(got - ref)) * ONE <= 4
 
 
-def slerp64(a, b, t):
+def slerp64(a, b, t, shortest=True):
     a = a / np.linalg.norm(a)
     b = b / np.linalg.norm(b)
     d = float(np.dot(a, b))
-    if d < 0:
+    if d < 0 and shortest:
         b, d = -b, -d
     d = min(1.0, d)
     th = math.acos(d)
@@ -254,7 +254,13 @@ def test_f32_slerp(af, bf, t) -> None:
     a32 = np.array(a, np.float32).astype(float)
     b32 = np.array(b, np.float32).astype(float)
     got = np.array(call("quat_slerp_f32", tuple(a32), tuple(b32), t))
-    assert np.max(np.abs(got - slerp64(a32, b32, np.float32(t)))) <= 2e-6
+    err = np.max(np.abs(got - slerp64(a32, b32, np.float32(t))))
+    # a . b so close to 0 that float32 cannot tell its sign (b and -b equally far: a 180 degree turn either way,
+    # both arcs correct): the other arc is as right
+    if abs(float(np.dot(a32, b32))) <= 4 * 2.0 ** -24 * float(np.sum(np.abs(a32 * b32))) + 2.0 ** -149:
+        other = -b32 if np.dot(a32, b32) >= 0 else b32
+        err = min(err, np.max(np.abs(got - slerp64(a32, other, np.float32(t), shortest=False))))
+    assert err <= 2e-6
 
 
 def test_zero_quaternion_both_paths() -> None:
