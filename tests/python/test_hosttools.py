@@ -43,7 +43,7 @@ def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> 
     out = tmp_path / "flight.csv"
     with DeviceEmulator(rate_hz=500, mask=P.SEL_ORIENTATION | P.SEL_RAW, close_after=400) as emu:
         r = imuq("log", emu.path, "-o", str(out), "--raw", "--timeout", "3")
-        sent, last = emu.sent_orientation, emu.last_orientation_seq
+        sent, last, written = emu.sent_orientation, emu.last_orientation_seq, emu.orientation_seqs
     assert r.returncode == 3, r.stderr
     assert "lost" in r.stderr and "disconnected" in r.stderr
     text = out.read_text()
@@ -54,10 +54,11 @@ def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> 
     assert f"holds the {len(rows)} complete records" in r.stderr
     assert all(len(r_) == 7 for r_ in rows)
     # pyserial flushes what arrived before the port was opened; from then on nothing is missing, up to the
-    # last complete frame before the link died (raw frame, orientation frame, ...: orientation seqs are even)
+    # last complete frame before the link died (the answer to the tool's QUERY takes sequence numbers too, so
+    # compare with the ones the emulator wrote)
     seqs = [int(r_[6]) for r_ in rows]
     assert sent == 400 and seqs[-1] == last and len(rows) > 100
-    assert seqs == list(range(seqs[0], last + 1, 2))
+    assert seqs == written[-len(seqs):] and "# lost" not in out.read_text()
     # values are exact: Q16 recovered bit for bit, t in microseconds
     for row in rows[:: 37]:
         n = round(float(row[0]) * 1e6) // 2000
