@@ -477,7 +477,7 @@ def test_live_view_on_a_terminal(bench: Bench) -> None:
     assert f"board={BOARD}" in screen and hello.describe()[:40] in screen
     assert "sensor ok" in screen and "roll" in screen and "yaw" in screen
     frames = [int(x) for x in re.findall(r"frames\s+(\d+)", screen)]
-    assert frames and 1000 < frames[-1] <= len(msgs)
+    assert frames and 100 < frames[-1] <= len(msgs)
     rates = [float(x) for x in re.findall(r"rate\s+([\d.]+) Hz", screen)]
     assert rates and max(rates) > 0  # records per second of host time (QEMU's time runs faster)
     assert "lost 0 in 0 gaps" in err

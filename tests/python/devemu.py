@@ -122,12 +122,14 @@ class DeviceEmulator:
         if self.transport != "pty":
             time.sleep(0.2)
             return
+        # the kernel moves bytes written to the master into the slave's queue a little later (a work queue, slow on
+        # a loaded machine): an empty queue counts only when it stays empty for a while
         end = time.monotonic() + limit_s
-        while time.monotonic() < end:
+        empty = 0
+        while time.monotonic() < end and empty < 10:
             n = struct.unpack("i", fcntl.ioctl(self.slave, termios.FIONREAD, b"\0\0\0\0"))[0]
-            if n == 0:
-                break
-            time.sleep(0.01)
+            empty = empty + 1 if n == 0 else 0
+            time.sleep(0.02)
         time.sleep(0.05)
 
     def _read(self) -> bytes:
