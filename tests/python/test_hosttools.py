@@ -42,7 +42,8 @@ def data_rows(path: Path) -> List[List[str]]:
 # ---- log ---------------------------------------------------------------------------------------------------
 def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> None:
     out = tmp_path / "flight.csv"
-    with DeviceEmulator(rate_hz=500, mask=P.SEL_ORIENTATION | P.SEL_RAW, close_after=400) as emu:
+    with DeviceEmulator(rate_hz=500, mask=P.SEL_ORIENTATION | P.SEL_RAW, close_after=400,
+                        hold_until_host=True) as emu:
         r = imuq("log", emu.path, "-o", str(out), "--raw", "--timeout", "3")
         sent, last, written = emu.sent_orientation, emu.last_orientation_seq, emu.orientation_seqs
     assert r.returncode == 3, r.stderr
@@ -54,12 +55,11 @@ def test_log_keeps_every_record_when_the_link_dies_mid_frame(tmp_path: Path) -> 
     rows = data_rows(out)
     assert f"holds the {len(rows)} complete records" in r.stderr
     assert all(len(r_) == 7 for r_ in rows)
-    # pyserial flushes what arrived before the port was opened; from then on nothing is missing, up to the
-    # last complete frame before the link died (the answer to the tool's QUERY takes sequence numbers too, so
-    # compare with the ones the emulator wrote)
+    # the emulator streams once the tool has asked (QUERY): every record up to the last complete frame before the
+    # link died is there, in order
     seqs = [int(r_[6]) for r_ in rows]
-    assert sent == 400 and seqs[-1] == last and len(rows) > 100
-    assert seqs == written[-len(seqs):] and "# lost" not in out.read_text()
+    assert sent == 400 and seqs[-1] == last and len(rows) == 400
+    assert seqs == written and "# lost" not in out.read_text()
     # values are exact: Q16 recovered bit for bit, t in microseconds
     for row in rows[:: 37]:
         n = round(float(row[0]) * 1e6) // 2000
@@ -137,7 +137,7 @@ def test_jsonl_consumer_and_exact_sequence_gaps() -> None:
         try:
             assert p.stdout is not None
             for ln in p.stdout:
-                lines.append(ln)
+                lines.append(ln.rstrip("\n"))
                 if 100 <= json.loads(ln)["seq"] < 60000:
                     p.send_signal(signal.SIGINT)
                     break
@@ -145,7 +145,7 @@ def test_jsonl_consumer_and_exact_sequence_gaps() -> None:
         finally:
             timer.cancel()
         lines += rest.splitlines()
-    r = subprocess.CompletedProcess(p.args, p.returncode, "".join(lines), err)
+    r = subprocess.CompletedProcess(p.args, p.returncode, "\n".join(lines), err)
     assert r.returncode == 0, r.stderr
     recs = [json.loads(ln) for ln in r.stdout.splitlines()]
     assert recs[0]["seq"] == 65003  # after the ACK, HELLO and STATUS answering the tool's QUERY
