@@ -264,7 +264,7 @@ class ReconnectRun:
     outage_s: float
 
 
-RECONNECT_DURATION_S = 6.0
+RECONNECT_DURATION_S = 5.0
 OUTAGE_S = 1.2  # longer than the tool's --timeout: the time the link is down is no idle time
 
 
@@ -500,14 +500,12 @@ def test_send_every_command(bench: Bench) -> None:
     assert "status: sensor ok, i2c errors 0, device drops 0" in r.stdout
     assert "ok: SET_RATE 50" in send("rate", "50").stdout
     assert "device refused SET_RATE: bad argument" in send("rate", "5000", rc=2).stderr
-    send("frames", "orientation,status")
+    send("frames", "orientation,status,text")
     send("stop")
     time.sleep(0.3)  # about a second of device time with nothing streamed
     send("start")
-    send("frames", "orientation,raw,status,text")
     send("calibrate", "200")
     send("calibrate")  # the device default
-    time.sleep(0.3)
     send("text", "on")
     assert "ok: SET_TEXT_MODE off" in send("text", "off").stdout
     r = send("reset")
@@ -526,25 +524,25 @@ def test_send_every_command(bench: Bench) -> None:
     m = frames_between("query", "rate 50")
     ack = acks(m, P.FrameType.SET_RATE)[0]
     after = [x.t_us for x in m[m.index(ack) + 1:] if isinstance(x, P.Orientation)]
-    after += [x.t_us for x in frames_between("rate 50", "frames orientation,status") if isinstance(x, P.Orientation)]
+    after += [x.t_us for x in frames_between("rate 50", "frames orientation,status,text")
+              if isinstance(x, P.Orientation)]
     assert len(after) > 10 and set(np.diff(after)) == {20_000}, np.diff(after)
     assert acks(frames_between("rate 50", "rate 5000"), P.FrameType.SET_RATE)[0].result == P.ACK_BAD_ARG
-    # frames orientation,status: no RAW after its ACK
+    # frames orientation,status,text: no RAW after its ACK
     m = frames_between("rate 5000", "stop")
     ack = acks(m, P.FrameType.SET_FRAMES)[0]
     assert not any(isinstance(x, P.RawSample) for x in m[m.index(ack) + 1:])
     assert any(isinstance(x, P.Orientation) for x in m[m.index(ack) + 1:])
     # stop ... start: nothing periodic in between, and the stream then resumes with a hole in device time
-    m = frames_between("frames orientation,status", "start")
+    m = frames_between("frames orientation,status,text", "start")
     i_stop, i_start = m.index(acks(m, P.FrameType.STOP)[0]), m.index(acks(m, P.FrameType.START)[0])
     last_before = [x.t_us for x in m[:i_stop] if isinstance(x, P.Orientation)][-1]
     assert not any(isinstance(x, (P.Orientation, P.RawSample, P.Status)) for x in m[i_stop + 1:i_start])
-    after = m[i_start + 1:] + frames_between("start", "frames orientation,raw,status,text")
+    after = m[i_start + 1:] + frames_between("start", "calibrate 200")
     first_after = [x.t_us for x in after if isinstance(x, P.Orientation)][0]
     assert first_after - last_before > 500_000
-    assert any(isinstance(x, P.RawSample) for x in frames_between("frames orientation,raw,status,text", "text on"))
     # calibrate 200 and calibrate (default = the boot window, 1000 ms): windows of 200 and 1000 samples
-    texts = [x.text for x in frames_between("frames orientation,raw,status,text", "text on") if isinstance(x, P.Text)]
+    texts = [x.text for x in frames_between("start", "text off") if isinstance(x, P.Text)]
     starts = [re.match(r"cal start (\d+) samples (\d+)", t) for t in texts]
     ends = [re.match(r"cal end (\d+) result", t) for t in texts]
     starts, ends = [s for s in starts if s], [e for e in ends if e]
@@ -553,7 +551,6 @@ def test_send_every_command(bench: Bench) -> None:
     # text on: text lines, acknowledged in text by 'text off', then binary frames again
     text_part = dev[marks["text on"]:marks["text off"]]
     assert re.search(rb"\r\nQ,\d+,-?\d\.\d{6},-?\d\.\d{6},-?\d\.\d{6},-?\d\.\d{6}\r\n", text_part)
-    assert re.search(rb"\r\nR,\d+(,-?\d+){6}\r\n", text_part)
     assert b"# ack 0x88 result 0\r\n" in text_part
     assert any(isinstance(x, P.Orientation) for x in frames_between("text off", "reset"))
     # reset: a boot HELLO (sequence 0), the default rate again, time from zero

@@ -3,8 +3,10 @@ pty and over socket://: link dying mid-frame, exact sequence gaps, device reset,
 from __future__ import annotations
 
 import errno
+import io
 import json
 import os
+import re
 import signal
 import struct
 import subprocess
@@ -177,6 +179,27 @@ def test_live_view_renders() -> None:
     assert r.returncode == 0, r.stderr
     assert "roll" in r.stdout and "CRC errors" in r.stdout and "board=emu" in r.stdout
     assert "sensor ok" in r.stdout
+
+
+def test_live_view_shows_link_down_and_reconnections() -> None:
+    from rich.console import Console
+
+    from imuq.live import LiveState, render
+    from imuq.session import LinkLost, Reconnected
+
+    def screen(state: LiveState) -> str:
+        con = Console(width=120, record=True, file=io.StringIO())
+        con.print(render(state, P.Receiver(), 0.0, "socket://x", 1.0))
+        return con.export_text()
+
+    st = LiveState()
+    assert "reconnections" not in screen(st)
+    st.update(LinkLost("link to socket://x lost: device disconnected"))
+    text = screen(st)
+    assert "DOWN, reconnecting" in text and "link to socket://x lost: device disconnected" in text
+    st.update(Reconnected(1.2, 1))
+    text = screen(st)
+    assert re.search(r"reconnections\s+1\s+link\s+up", text) and "DOWN" not in text
 
 
 @pytest.mark.parametrize("kind,needle", [("binary", "no valid imuq frame: wrong baud rate"),
