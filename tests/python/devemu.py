@@ -45,6 +45,7 @@ class DeviceEmulator:
         self.sent_orientation = 0  # orientation frames actually written (complete)
         self.sent_raw = 0
         self.last_orientation_seq = -1
+        self.orientation_seqs: list = []  # sequence number of every complete orientation frame written
         self.commands: list = []
         self.closed = threading.Event()
         self._stop = threading.Event()
@@ -121,14 +122,14 @@ class DeviceEmulator:
         if self.transport != "pty":
             time.sleep(0.2)
             return
-        # FIONREAD counts only what reached the slave's read buffer; bytes still in the kernel's pty flip buffer
-        # (moved by a work queue, late on a loaded machine) are not counted yet: require 10 empty readings in a row
+        # the kernel moves bytes written to the master into the slave's queue a little later (a work queue, slow on
+        # a loaded machine): an empty queue counts only when it stays empty for a while
         end = time.monotonic() + limit_s
         empty = 0
         while time.monotonic() < end and empty < 10:
             n = struct.unpack("i", fcntl.ioctl(self.slave, termios.FIONREAD, b"\0\0\0\0"))[0]
             empty = empty + 1 if n == 0 else 0
-            time.sleep(0.01)
+            time.sleep(0.02)
         time.sleep(0.05)
 
     def _read(self) -> bytes:
@@ -188,6 +189,7 @@ class DeviceEmulator:
                 self._write(w)
                 self.sent_orientation += 1
                 self.last_orientation_seq = (self._seq - 1) & 0xFFFF
+                self.orientation_seqs.append(self.last_orientation_seq)
         if self.mask & P.SEL_STATUS and self._n % max(1, int(self.rate_hz)) == 0:
             self._write(self._frame(self._status(t_us)))
         if self.reset_after is not None and self.sent_orientation == self.reset_after:
@@ -207,11 +209,7 @@ class DeviceEmulator:
             return
         self.commands.append(msg)
         self.held = False
-        if self.text_mode:
-            if isinstance(msg, P.SetTextMode):
-                self.text_mode = msg.enabled
-            self._write(f"# ack {P.FrameType(fr.type).name} ok\r\n".encode())
-            return
+        was_text = self.text_mode  # the firmware answers in the mode it was in (send_ack before the switch)
         result = P.ACK_OK
         if isinstance(msg, P.SetRate):
             if msg.rate_hz == 0 or msg.rate_hz > 1000:
@@ -230,8 +228,11 @@ class DeviceEmulator:
             self._calibrating = True
         elif not isinstance(msg, (P.Query, P.Reset)):
             result = P.ACK_UNKNOWN
-        self._write(self._frame(P.Ack(fr.type, result, fr.seq)))
-        if isinstance(msg, P.Query):
+        if was_text:  # as firmware/app/app.c send_ack in text mode
+            self._write(f"# ack 0x{fr.type:02x} result {result}\r\n".encode())
+        else:
+            self._write(self._frame(P.Ack(fr.type, result, fr.seq)))
+        if isinstance(msg, P.Query) and not was_text:
             self._write(self._frame(self.hello(P.HELLO_QUERY)))
             self._write(self._frame(self._status(int(self._n * 1e6 / self.rate_hz))))
         elif isinstance(msg, P.Reset):
