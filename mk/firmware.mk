@@ -48,7 +48,9 @@ $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-wrongchip,$(FW_AP
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-nochip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_ADDR=0)))
 # Benchmark: the test image that stops after FW_BENCH_N samples and prints its per-sample tick sums.
 FW_BENCH_N := 4000
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-bench,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DFW_BENCH_SAMPLES=$(FW_BENCH_N)u)))
+# (qemu-m0: the measuring code does not fit the product's 16 KB budget beside the application: link-test.ld)
+$(eval $(call fw_image,qemu-m3,imuq-bench,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,qemu-m3) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DFW_BENCH_SAMPLES=$(FW_BENCH_N)u))
+$(eval $(call fw_image,qemu-m0,imuq-bench,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,qemu-m0) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DFW_BENCH_SAMPLES=$(FW_BENCH_N)u,firmware/boards/qemu-m0/link-test.ld))
 # On-device golden vectors: tests/vectors (lead) replayed on the Cortex-M0 and -M3, exit status = mismatches.
 FW_GOLDEN_SRCS := firmware/tests/golden_main.c tests/vectors/golden.c tests/vectors/golden_runner.c firmware/common/ringbuf.c
 $(eval $(call fw_image,qemu-m3,golden,$(FW_GOLDEN_SRCS) $(call FW_BOARD_SRCS,qemu-m3) $(FW_QEMU_SRCS),-Itests/vectors))

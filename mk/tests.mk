@@ -19,7 +19,8 @@ test-c: $(C_TEST_BINS)
 	@set -e; for t in $^; do echo "== $$(basename $$t)"; $$t; done
 test-c-san: $(C_SAN_BINS)
 	@set -e; for t in $^; do echo "== $$(basename $$t) (asan+ubsan)"; ASAN_OPTIONS=detect_leaks=1 $$t; done
-test-python: $(BUILD)/libimuq.so $(VENV_STAMP)
+# the bench extra too: the frame-convention tests check each competitor library itself (tests/python/test_compare_frames.py)
+test-python: $(BUILD)/libimuq.so $(VENV_STAMP) $(BENCH_PY_STAMP)
 	$(VPY) -m pytest -q tests/python
 
 TEST_TARGETS += lib-arm test-c test-c-san test-python

@@ -1,5 +1,6 @@
-/* qemu-m0 on-device test images (golden vectors): the whole nRF51822 (256 KB flash, 16 KB RAM), not the
- * firmware's 16 KB / 4 KB budget, because the vector tables alone are larger than that. */
+/* qemu-m0 on-device test and benchmark images (golden vectors: their tables alone exceed the budget; imuq-bench:
+ * the application plus its measuring code): the whole nRF51822 (256 KB flash, 16 KB RAM), not the firmware's
+ * 16 KB / 4 KB budget, which the product image (link.ld) keeps. */
 MEMORY
 {
   FLASH (rx) : ORIGIN = 0x00000000, LENGTH = 256K
