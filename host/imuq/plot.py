@@ -112,7 +112,7 @@ def rate_and_drops(t: np.ndarray, lost_rows: Optional[np.ndarray], bin_s: float 
     lost = np.zeros(len(t)) if lost_rows is None or len(lost_rows) != len(t) else lost_rows
     drops, _ = np.histogram(t, bins=edges, weights=lost)
     # the last bin ends with the log, not at its edge: it spans up to one record interval past the last record
-    widths = np.diff(edges)
+    widths = np.full(len(counts), float(bin_s))
     step = float(np.median(np.diff(t))) if len(t) > 1 else bin_s
     widths[-1] = min(bin_s, max(step, float(t[-1] - edges[-2]) + step))
     return edges[:-1], counts / widths, drops / widths

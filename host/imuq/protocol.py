@@ -64,6 +64,7 @@ ARITH_Q16 = 0
 ARITH_F32 = 1
 HELLO_BOOT = 0
 HELLO_QUERY = 1
+HELLO_REASONS = {HELLO_BOOT: "boot", HELLO_QUERY: "query"}
 SENSOR_OK = 0
 SENSOR_NO_RESPONSE = 1
 SENSOR_WRONG_ID = 2
@@ -297,7 +298,7 @@ class Hello:
         return (f"board={self.board} fw={self.fw_version} protocol={self.protocol_version} "
                 f"sensor=0x{self.sensor_id:02x} gyro=+-{self.gyro_dps}dps accel=+-{self.accel_g}g "
                 f"sample={self.sample_rate_hz}Hz output={self.output_rate_hz}Hz arith={arith} "
-                f"frames=0x{self.frame_mask:04x}")
+                f"frames=0x{self.frame_mask:04x} reason={HELLO_REASONS.get(self.reason, self.reason)}")
 
 
 @dataclass

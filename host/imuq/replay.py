@@ -9,13 +9,19 @@ the float path takes the SI values as they are.
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import csvio
 from ._native import ahrs as native
+
+GYRO_RANGES_DPS_LIST = list(native.GYRO_RANGES_DPS)  # index = FS_SEL
+ACCEL_RANGES_G_LIST = list(native.ACCEL_RANGES_G)    # index = AFS_SEL
 
 PathLike = Union[str, Path]
 GRAVITY = 9.80665
@@ -90,7 +96,7 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                 accel_range_g: int = 16) -> int:
     """imu.csv -> est.csv; returns the number of rows. Raises ReplayError (no output written) on bad input."""
     try:
-        data = csvio.read_imu_csv(src)
+        data = _raw_log_si(src) if is_raw_log(src) else csvio.read_imu_csv(src)
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
     if len(data) == 0:
@@ -102,3 +108,177 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
     csvio.write_quat_csv(dst, data.t, q, comments=[f"imuq replay: arith={arith} mode={mode} "
                                                    f"gyro_range={gyro_range_dps}dps accel_range={accel_range_g}g"])
     return len(data)
+
+
+# ---- device replay of an `imuq log --raw` file -------------------------------------------------------------
+RAW_LOG_COUNTS = ("t_us", "raw_ax", "raw_ay", "raw_az", "raw_gx", "raw_gy", "raw_gz")
+
+
+@dataclass
+class DeviceSegment:
+    """The samples of one boot of the device, as a raw flight log holds them."""
+    hello: Dict[str, str]                 # the hello's fields (board, gyro, accel, sample, arith, ...)
+    t_us: NDArray[np.int64]
+    raw: NDArray[np.int16]                # (N, 6) ax, ay, az, gx, gy, gz counts
+    texts: List[Tuple[int, str]] = field(default_factory=list)  # (rows before it, device text line)
+    from_boot: bool = False               # starts with a device reset line
+    link_losses: int = 0
+
+
+def is_raw_log(path: PathLike) -> bool:
+    """True for an `imuq log --raw` file (its header names the raw count columns)."""
+    try:
+        with open(path, "r", encoding="utf-8") as fh:
+            for line in fh:
+                if line.strip() and not line.startswith("#"):
+                    return all(c in line.strip().split(",") for c in RAW_LOG_COUNTS)
+    except (OSError, UnicodeDecodeError):
+        return False
+    return False
+
+
+def _hello_fields(text: str) -> Dict[str, str]:
+    return dict(kv.split("=", 1) for kv in text.split() if "=" in kv)
+
+
+def read_raw_log(path: PathLike) -> List[DeviceSegment]:
+    """Parse an `imuq log --raw` file into device boots (a '# device reset' line starts a new one). ReplayError
+    names the line of anything malformed."""
+    name = str(path)
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReplayError(f"{name}: cannot read: {exc}") from None
+    segs: List[DeviceSegment] = []
+    rows: List[List[int]] = []
+    cols: Optional[List[int]] = None
+    hello: Dict[str, str] = {}
+
+    def close() -> None:
+        if segs:
+            a = np.array(rows, dtype=np.int64).reshape(-1, 7)
+            segs[-1].t_us, segs[-1].raw = a[:, 0].copy(), a[:, 1:7].astype(np.int16)
+
+    for lineno, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        if line.startswith("#"):
+            text = line[1:].strip()
+            if text.startswith("hello:") and not segs:
+                hello = _hello_fields(text[len("hello:"):])
+            elif text.startswith("device reset: hello:"):
+                close()
+                rows = []
+                segs.append(DeviceSegment(_hello_fields(text[len("device reset: hello:"):]),
+                                          np.zeros(0, np.int64), np.zeros((0, 6), np.int16), from_boot=True))
+            elif text.startswith("device:") and segs:
+                segs[-1].texts.append((len(rows), text[len("device:"):].strip()))
+            elif text.startswith("link") and "lost" in text and segs:
+                segs[-1].link_losses += 1
+            continue
+        if cols is None:
+            header = [c.strip() for c in line.split(",")]
+            if not all(c in header for c in RAW_LOG_COUNTS):
+                raise ReplayError(f"{name}:{lineno}: not an 'imuq log --raw' file (no {','.join(RAW_LOG_COUNTS)})")
+            cols = [header.index(c) for c in RAW_LOG_COUNTS]
+            segs.append(DeviceSegment(hello, np.zeros(0, np.int64), np.zeros((0, 6), np.int16)))
+            continue
+        parts = line.split(",")
+        try:
+            rows.append([int(parts[i]) for i in cols])
+        except (ValueError, IndexError):
+            raise ReplayError(f"{name}:{lineno}: malformed raw-log row '{line[:60]}'") from None
+    if cols is None:
+        raise ReplayError(f"{name}: no header line (empty file?)")
+    close()
+    return [s for s in segs if len(s.t_us)]
+
+
+def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int64], NDArray[np.int32], List[str]]:
+    """The device's Q16 filter, call for call (imuq._native.fwreplay, as firmware/app/app.c runs it), over every
+    boot: a fresh filter per boot, dt of the first sample one nominal period, the device's calibration windows
+    from its 'cal start' / 'cal end' lines. Returns (t_us, Q16 quaternions (N, 4), notes on what keeps the result
+    from being bit-exact: a log that did not see the boot, samples missing, an unknown calibration sample)."""
+    from ._native import fwreplay
+    t_all: List[NDArray[np.int64]] = []
+    q_all: List[NDArray[np.int32]] = []
+    notes: List[str] = []
+    for k, seg in enumerate(segments):
+        h = seg.hello
+        try:
+            gyro = GYRO_RANGES_DPS_LIST.index(int(h["gyro"].strip("+-dps")))
+            accel = ACCEL_RANGES_G_LIST.index(int(h["accel"].strip("+-g")))
+            rate = int(h["sample"].rstrip("Hz"))
+        except (KeyError, ValueError):
+            raise ReplayError(f"boot {k + 1}: the log's hello has no usable gyro/accel/sample fields: {h}") from None
+        if h.get("arith", "q16") != "q16":
+            raise ReplayError(f"boot {k + 1}: the device ran arith={h.get('arith')}; the device replay is the Q16 "
+                              f"filter's (replay the SI columns with --arith f32 instead)")
+        period = 1_000_000 // max(1, rate)
+        t = seg.t_us
+        dt = np.empty(len(t), dtype=np.uint32)
+        dt[0] = period
+        dt[1:] = np.diff(t)
+        # from the boot: a device reset line, or a log whose hello was the boot's (hello reason=boot; logs before
+        # the reason was logged: the firmware's first sample is at 2 periods)
+        boot = seg.from_boot or h.get("reason") == "boot" or ("reason" not in h and t[0] <= 2 * period)
+        if not boot:
+            notes.append(f"boot {k + 1}: the log starts at t={t[0] / 1e6:.6f} s, not at the device's boot: the "
+                         f"replay starts from a fresh filter, so it converges to the device's but is not bit-exact")
+        missing = int(np.sum(np.maximum(0, np.rint(np.diff(t) / period).astype(np.int64) - 1)))
+        if missing or seg.link_losses:
+            notes.append(f"boot {k + 1}: {missing} samples missing from the log ({seg.link_losses} link losses): "
+                         f"not bit-exact after the first gap")
+        index = {int(v): i for i, v in enumerate(t)}
+        wins: List[Tuple[int, int, bool]] = []
+        start: Optional[int] = None
+        for _, text in seg.texts:  # 'cal start <t_us> samples <n>' ... 'cal end <t_us> result <r>[ restored ...]'
+            m = re.match(r"cal (start|end) (\d+)", text)
+            if not m:
+                continue
+            i = index.get(int(m.group(2)))
+            if i is None:
+                notes.append(f"boot {k + 1}: the sample of '{text}' is not in the log: that calibration is skipped")
+                start = None
+            elif m.group(1) == "start":
+                start = i  # calibrate_start right before this sample
+            elif start is not None and i >= start:
+                wins.append((start, i, "restored" in text))  # calibrate_finish right after this one
+                start = None
+        q, _, _ = fwreplay.replay_q16(seg.raw, dt, gyro, accel, wins)
+        t_all.append(t)
+        q_all.append(q)
+    if not t_all:
+        raise ReplayError("the log holds no raw samples")
+    return np.concatenate(t_all), np.concatenate(q_all), notes
+
+
+def _raw_log_si(src: PathLike) -> csvio.ImuData:
+    """The SI columns (t,gx,gy,gz,ax,ay,az: the first seven) of an `imuq log --raw` file."""
+    rows: List[List[float]] = []
+    header = False
+    for lineno, line in enumerate(Path(src).read_text(encoding="utf-8").splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        if not header:
+            if [c.strip() for c in line.split(",")[:7]] != list(csvio.IMU_COLUMNS):
+                raise ReplayError(f"{src}:{lineno}: expected the raw log's header to begin with "
+                                  f"{','.join(csvio.IMU_COLUMNS)}")
+            header = True
+            continue
+        try:
+            rows.append([float(v) for v in line.split(",")[:7]])
+        except ValueError:
+            raise ReplayError(f"{src}:{lineno}: not a number in '{line[:60]}'") from None
+    a = np.array(rows, dtype=np.float64).reshape(-1, 7)
+    return csvio.ImuData(t=a[:, 0].copy(), gyro=a[:, 1:4].copy(), accel=a[:, 4:7].copy(), comments=[])
+
+
+def replay_raw_log(src: PathLike, dst: PathLike) -> Tuple[int, int, List[str]]:
+    """flight.raw.csv -> est.csv (t,qw,qx,qy,qz: the device's Q16 values exactly). Returns (samples, boots, notes)."""
+    segs = read_raw_log(src)
+    t_us, q, notes = replay_device_log(segs)
+    csvio.write_quat_csv(dst, t_us / 1e6, q.astype(np.float64) / 65536.0,
+                         comments=[f"imuq replay: device replay (Q16, the firmware's calls) of {Path(src).name}, "
+                                   f"{len(segs)} boot(s)"] + notes)
+    return len(t_us), len(segs), notes

@@ -211,6 +211,21 @@ def test_log_says_the_link_died_and_keeps_every_complete_record(killed_run: Kill
           f"(t={lost.t_us} us): that record alone is lost")
 
 
+def test_imuq_replay_of_the_raw_log_is_the_device(killed_run: KilledRun, bench: Bench, tmp_path: Path) -> None:
+    """`imuq replay flight.raw.csv` (the command a user runs) gives the device's own Q16 quaternions, bit for bit,
+    at every logged orientation: raw counts, the hello's ranges, the boot and the '# device: cal' windows."""
+    est = tmp_path / "est.csv"
+    r = bench.run("replay", str(killed_run.out.with_name("flight.raw.csv")), "-o", str(est))
+    assert r.returncode == 0, r.stderr
+    assert "bit for bit" in r.stdout and "note:" not in r.stderr, (r.stdout, r.stderr)
+    rep = fwcheck.read_log(est)
+    by_t = {fwcheck.t_us_of(row[0]): tuple(fwcheck.q16_of(v) for v in row[1:5]) for row in rep.rows}
+    recs = log_records(fwcheck.read_log(killed_run.out))
+    assert len(rep.rows) == len(fwcheck.read_log(killed_run.out.with_name("flight.raw.csv")).rows)
+    assert len(recs) == N_KILL - 1
+    assert [by_t[t] for t, *_ in recs] == [tuple(q) for _, *q, _f, _s in recs]
+
+
 def _png_size(path: Path) -> Tuple[int, int]:
     head = path.read_bytes()[:24]
     assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR"

@@ -9,12 +9,12 @@ sized by ahrs_q16_state_size, so its results are bit-identical to the device's w
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, c_int, c_int16, c_int32, c_size_t, c_uint32, c_void_p
+from ctypes import c_int32, c_void_p
 from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
-from . import lib
+from . import ahrs as ahrs_binding
 
 _bound = False
 
@@ -24,13 +24,11 @@ class Vec3Q16(ctypes.Structure):
 
 
 def _c() -> ctypes.CDLL:
+    """The library with imuq._native.ahrs's declarations (state size, init, batch run: one set of argtypes per
+    function for the whole process) plus the calibration and bias calls this module adds."""
     global _bound
-    c = lib()
+    c = ahrs_binding._c()
     if not _bound:
-        c.ahrs_q16_state_size.restype = c_size_t
-        c.ahrs_q16_state_size.argtypes = []
-        c.ahrs_q16_init.restype = None
-        c.ahrs_q16_init.argtypes = [c_void_p, c_void_p, c_int, c_int]
         c.ahrs_q16_calibrate_start.restype = None
         c.ahrs_q16_calibrate_start.argtypes = [c_void_p]
         c.ahrs_q16_calibrate_finish.restype = c_int32
@@ -39,9 +37,6 @@ def _c() -> ctypes.CDLL:
         c.ahrs_q16_get_bias.argtypes = [c_void_p]
         c.ahrs_q16_set_bias.restype = None
         c.ahrs_q16_set_bias.argtypes = [c_void_p, Vec3Q16]
-        c.ahrs_q16_run.restype = c_size_t
-        c.ahrs_q16_run.argtypes = [c_void_p, POINTER(c_int16), POINTER(c_uint32), c_size_t, POINTER(c_int32),
-                                   POINTER(c_uint32)]
         _bound = True
     return c
 
@@ -84,8 +79,7 @@ def replay_q16(raw: np.ndarray, dt_us: np.ndarray, gyro_fs: int, accel_fs: int,
     def run(a: int, b: int) -> None:
         if b <= a:
             return
-        c.ahrs_q16_run(state, raw[a:b].ctypes.data_as(POINTER(c_int16)), dt[a:b].ctypes.data_as(POINTER(c_uint32)),
-                       b - a, q[a:b].ctypes.data_as(POINTER(c_int32)), flags[a:b].ctypes.data_as(POINTER(c_uint32)))
+        c.ahrs_q16_run(state, raw[a:b], dt[a:b], b - a, q[a:b], flags[a:b])  # row slices: C-contiguous
 
     for a, b in zip(cuts[:-1], cuts[1:]):
         for ev in sorted(events.get(a, []), key=lambda e: e != "finish"):  # a finish before a start at one index

@@ -11,7 +11,10 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
         "replay", help="estimate orientation from an IMU CSV with the C library",
         description="Read t,gx,gy,gz,ax,ay,az (s, rad/s, m/s^2; header, # comments) and write t,qw,qx,qy,qz "
                     "(body->earth, ENU), one row per sample. The q16 path first quantises the samples to the "
-                    "sensor counts of the given ranges.")
+                    "sensor counts of the given ranges. An 'imuq log --raw' file (flight.raw.csv) is replayed "
+                    "as the device ran it: its raw counts through the Q16 filter with the device's ranges, "
+                    "boots and calibration windows, giving the device's quaternions bit for bit when the log "
+                    "holds every sample since the boot (default; --arith f32 / --mode gyro use its SI columns).")
     p.add_argument("input", help="IMU CSV")
     p.add_argument("-o", "--output", required=True, help="orientation CSV to write")
     p.add_argument("--arith", choices=("q16", "f32"), default="q16", help="arithmetic (default q16)")
@@ -25,8 +28,16 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..replay import ReplayError, replay_file
+    import sys
+    from ..replay import ReplayError, is_raw_log, replay_file, replay_raw_log
     try:
+        if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs":
+            n, boots, notes = replay_raw_log(args.input, args.output)
+            for note in notes:
+                print(f"imuq replay: note: {note}", file=sys.stderr)
+            exact = "" if notes else "; the device's Q16 quaternions, bit for bit"
+            print(f"imuq replay: device replay of {n} raw samples ({boots} boot(s)) -> {args.output}{exact}")
+            return 0
         n = replay_file(args.input, args.output, args.arith, args.mode, args.gyro_range, args.accel_range)
     except ReplayError as exc:
         raise CliError(str(exc)) from None

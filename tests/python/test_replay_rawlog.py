@@ -1,0 +1,83 @@
+"""`imuq replay` of an `imuq log --raw` file (the device replay; bit-exactness itself is checked against the QEMU
+firmware in tests/e2e/test_fw_hosttools.py): parsing, boots, notes on what keeps it from being exact."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from imuq import csvio, replay
+from imuq._native import fwreplay
+
+HELLO = ("board=dev fw=0.1.0 protocol=1 sensor=0x68 gyro=+-2000dps accel=+-16g sample=1000Hz output=100Hz "
+         "arith=q16 frames=0x000f")
+HEADER = "t,gx,gy,gz,ax,ay,az,t_us,raw_ax,raw_ay,raw_az,raw_gx,raw_gy,raw_gz"
+
+
+def _row(t_us: int, raw: tuple) -> str:
+    return f"{t_us / 1e6:.6f},0,0,0,0,0,9.80665,{t_us}," + ",".join(str(v) for v in raw)
+
+
+def _write(path: Path, hello: str, t0: int, n: int, reset_at: int = -1) -> np.ndarray:
+    raw = np.array([(10 + k % 3, -5, 2048, 3, -2 + k % 2, 1) for k in range(n)], dtype=np.int16)
+    lines = ["# imuq flight log, protocol 1, source x", f"# hello: {hello}", HEADER,
+             f"# device: cal start {t0} samples 20"]
+    for k in range(n):
+        if k == reset_at:
+            lines.append(f"# device reset: hello: {HELLO} reason=boot")
+        lines.append(_row(t0 + 1000 * (k if k < reset_at or reset_at < 0 else k - reset_at), tuple(raw[k])))
+        if k == 19:
+            lines.append(f"# device: cal end {t0 + 19000} result 20 bias set")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return raw
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "imuq.cli", *args], capture_output=True, text=True)
+
+
+def test_boot_log_replays_as_the_firmware_calls_it(tmp_path: Path) -> None:
+    src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+    raw = _write(src, HELLO + " reason=boot", 2000, 40)
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode == 0 and "bit for bit" in p.stdout and "note" not in p.stderr, (p.stdout, p.stderr)
+    est = csvio.read_quat_csv(dst)
+    dt = np.full(40, 1000, np.uint32)
+    q, _, res = fwreplay.replay_q16(raw, dt, 3, 3, [(0, 19, False)])  # the calibration window: samples 0..19
+    assert res == [20]
+    q_nocal, _, _ = fwreplay.replay_q16(raw, dt, 3, 3, [])
+    assert not np.array_equal(q, q_nocal)  # the window matters: the replay must have taken it from the log
+    assert np.array_equal(np.rint(est.q * 65536).astype(np.int64), q.astype(np.int64))
+    assert np.allclose(est.t, 0.002 + np.arange(40) * 1e-3)
+
+
+def test_a_log_that_missed_the_boot_says_so_and_resets_start_boots(tmp_path: Path) -> None:
+    src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+    _write(src, HELLO + " reason=query", 50_000, 30, reset_at=25)
+    segs = replay.read_raw_log(src)
+    assert [len(s.t_us) for s in segs] == [25, 5] and segs[1].from_boot
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode == 0, p.stderr
+    assert "2 boot(s)" in p.stdout and "not at the device's boot" in p.stderr and "bit for bit" not in p.stdout
+
+
+def test_f32_and_gyro_modes_use_the_si_columns(tmp_path: Path) -> None:
+    src = tmp_path / "flight.raw.csv"
+    _write(src, HELLO + " reason=boot", 2000, 10)
+    for args in (("--arith", "f32"), ("--mode", "gyro")):
+        dst = tmp_path / f"est{args[1]}.csv"
+        p = _cli("replay", str(src), "-o", str(dst), *args)
+        assert p.returncode == 0, p.stderr
+        assert len(csvio.read_quat_csv(dst)) == 10
+
+
+def test_malformed_raw_log_row_names_its_line(tmp_path: Path) -> None:
+    src = tmp_path / "flight.raw.csv"
+    _write(src, HELLO, 2000, 5)
+    text = src.read_text().replace(",2048,", ",20x8,", 1)
+    src.write_text(text)
+    p = _cli("replay", str(src), "-o", str(tmp_path / "o.csv"))
+    assert p.returncode == 2 and ":5:" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert not (tmp_path / "o.csv").exists()
