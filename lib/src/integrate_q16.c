@@ -84,35 +84,34 @@ FX_INLINE int32_t half_angle(int32_t rate, int32_t d, uint32_t *res)
 static void step_once(integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_us)
 {
     int32_t d = (int32_t)((fx_umul64(dt_us, DT_SCALE) + (1u << 14)) >> 15); /* dt_us <= 10000: < 2^30 */
-    int32_t hx = half_angle(rate.x, d, &s->res[0]);
-    int32_t hy = half_angle(rate.y, d, &s->res[1]);
-    int32_t hz = half_angle(rate.z, d, &s->res[2]);
-    int32_t h2 = fx_round64(fx_smul64(hx, hx) + fx_smul64(hy, hy) + fx_smul64(hz, hz), 30);
+    int32_t h[3], t[3], q[4], n2r, sc, f;
+    int64_t acc;
+    int i, j;
+    h[0] = half_angle(rate.x, d, &s->res[0]);
+    h[1] = half_angle(rate.y, d, &s->res[1]);
+    h[2] = half_angle(rate.z, d, &s->res[2]);
+    acc = 0;
+    for (i = 0; i < 3; i++) acc += fx_smul64(h[i], h[i]);
+    n2r = fx_round64(acc, 30); /* |h|^2 */
     /* f = tan|h|/|h| - 1 by Horner, Q30 */
-    int32_t f = fx_mulr(h2, TAN_C1 + fx_mulr(h2, TAN_C2 + fx_mulr(h2, TAN_C3, 30), 30), 30);
-    int32_t tx = hx + fx_mulr(hx, f, 30);
-    int32_t ty = hy + fx_mulr(hy, f, 30);
-    int32_t tz = hz + fx_mulr(hz, f, 30);
-    int32_t w = s->q[0], x = s->q[1], y = s->q[2], z = s->q[3];
-    int32_t q[4];
-    int64_t n2;
-    int32_t n2r, sc;
-    int i;
+    f = fx_mulr(n2r, TAN_C1 + fx_mulr(n2r, TAN_C2 + fx_mulr(n2r, TAN_C3, 30), 30), 30);
+    for (i = 0; i < 3; i++) t[i] = h[i] + fx_mulr(h[i], f, 30);
     /* q (x) (1, t) = q + q (x) (0, t); every component rounded once */
-    q[0] = w - fx_round64(fx_smul64(x, tx) + fx_smul64(y, ty) + fx_smul64(z, tz), 30);
-    q[1] = x + fx_round64(fx_smul64(w, tx) + fx_smul64(y, tz) - fx_smul64(z, ty), 30);
-    q[2] = y + fx_round64(fx_smul64(w, ty) - fx_smul64(x, tz) + fx_smul64(z, tx), 30);
-    q[3] = z + fx_round64(fx_smul64(w, tz) + fx_smul64(x, ty) - fx_smul64(y, tx), 30);
+    {
+        int32_t w = s->q[0], x = s->q[1], y = s->q[2], z = s->q[3];
+        q[0] = w - fx_round64(fx_smul64(x, t[0]) + fx_smul64(y, t[1]) + fx_smul64(z, t[2]), 30);
+        q[1] = x + fx_round64(fx_smul64(w, t[0]) + fx_smul64(y, t[2]) - fx_smul64(z, t[1]), 30);
+        q[2] = y + fx_round64(fx_smul64(w, t[1]) - fx_smul64(x, t[2]) + fx_smul64(z, t[0]), 30);
+        q[3] = z + fx_round64(fx_smul64(w, t[2]) + fx_smul64(x, t[1]) - fx_smul64(y, t[0]), 30);
+    }
     /* renormalise: s = (3 - |q|^2) / 2 (first-order Newton from 1), repeated while |q|^2 is far from 1 (only
      * after a long sub-step: one pass leaves an error of 3/8 (|q|^2 - 1)^2) */
     for (i = 0; i < 4; i++) {
-        n2 = fx_smul64(q[0], q[0]) + fx_smul64(q[1], q[1]) + fx_smul64(q[2], q[2]) + fx_smul64(q[3], q[3]);
-        n2r = fx_round64(n2, 30);
+        acc = 0;
+        for (j = 0; j < 4; j++) acc += fx_smul64(q[j], q[j]);
+        n2r = fx_round64(acc, 30);
         sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2r) >> 1);
-        q[0] = fx_mulr(q[0], sc, 30);
-        q[1] = fx_mulr(q[1], sc, 30);
-        q[2] = fx_mulr(q[2], sc, 30);
-        q[3] = fx_mulr(q[3], sc, 30);
+        for (j = 0; j < 4; j++) q[j] = fx_mulr(q[j], sc, 30);
         if (n2r - Q30_ONE < (1 << 16) && Q30_ONE - n2r < (1 << 16)) break;
     }
     for (i = 0; i < 4; i++) s->q[i] = q[i];
