@@ -94,12 +94,24 @@ def main() -> int:
                    check=True)
     m = evaluate(q, truth)
     span = t[-1] - t[0]
+    # the flight again from the raw log alone, through the host build of the library (what `imuq replay` does)
+    est = out / "replay.csv"
+    rep = subprocess.run([imuq, "replay", str(flight.with_suffix(".raw.csv")), "-o", str(est)],
+                         capture_output=True, text=True)
+    if rep.returncode == 0:
+        ecols, _ = read_table(est, ["t", "qw", "qx", "qy", "qz"])
+        by_t = {int(v): row for v, row in zip(np.round(ecols[:, 0] * 1e6).astype(np.int64), ecols[:, 1:5])}
+        same = sum(1 for tu, qq in zip(t_us, q) if int(tu) in by_t and np.array_equal(by_t[int(tu)], qq))
+        replayed = f"{same} of {len(t)} orientations bit for bit (imuq replay {flight.with_suffix('.raw.csv').name})"
+    else:
+        replayed = "imuq replay failed: " + rep.stderr.strip()
     print("\n== imuq demo summary (qemu-m3, drone-like profile, Q16 filter on the device)")
     print(f"orientation frames logged : {len(t)} over {span:.2f} s device time -> {(len(t) - 1) / span:.1f} Hz")
     print("link drops / CRC errors   : as counted by imuq log above (exact, from sequence numbers)")
     print(f"error vs truth            : inclination RMS {m['inclination_rms_deg']:.3f} deg, "
           f"max {m['inclination_max_deg']:.3f} deg; heading-aligned total RMS {m['total_rms_deg']:.3f} deg; "
           f"final {m['final_deg']:.3f} deg")
+    print(f"replay of the raw log     : {replayed}")
     print(f"files                     : {flight}, {flight.with_suffix('.raw.csv')}, {out / 'flight.png'}")
     return 0 if log.returncode == 0 else log.returncode
 

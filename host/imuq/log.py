@@ -104,7 +104,7 @@ class FlightLog:
                           f"{accel_m_s2(ev.az, a)!r},{t},{ev.ax},{ev.ay},{ev.az},{ev.gx},{ev.gy},{ev.gz}")
             self.raw_records += 1
         elif isinstance(ev, P.SequenceGap):
-            self.out.line(f"# lost {ev.lost} frames (expected seq {ev.expected}, got {ev.got})")
+            self.comment(f"lost {ev.lost} frames (expected seq {ev.expected}, got {ev.got})")  # both files
         elif isinstance(ev, P.DeviceReset):
             self.hello = ev.hello
             self._t.reset()

@@ -122,7 +122,8 @@ class DeviceSegment:
     raw: NDArray[np.int16]                # (N, 6) ax, ay, az, gx, gy, gz counts
     texts: List[Tuple[int, str]] = field(default_factory=list)  # (rows before it, device text line)
     from_boot: bool = False               # starts with a device reset line
-    link_losses: int = 0
+    link_losses: int = 0                  # '# link ... lost' lines
+    frames_lost: int = 0                  # frames the receiver counted as lost ('# lost N frames')
 
 
 def is_raw_log(path: PathLike) -> bool:
@@ -175,6 +176,8 @@ def read_raw_log(path: PathLike) -> List[DeviceSegment]:
                 segs[-1].texts.append((len(rows), text[len("device:"):].strip()))
             elif text.startswith("link") and "lost" in text and segs:
                 segs[-1].link_losses += 1
+            elif (m := re.match(r"lost (\d+) frames", text)) and segs:
+                segs[-1].frames_lost += int(m.group(1))
             continue
         if cols is None:
             header = [c.strip() for c in line.split(",")]
@@ -225,10 +228,11 @@ def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int
         if not boot:
             notes.append(f"boot {k + 1}: the log starts at t={t[0] / 1e6:.6f} s, not at the device's boot: the "
                          f"replay starts from a fresh filter, so it converges to the device's but is not bit-exact")
-        missing = int(np.sum(np.maximum(0, np.rint(np.diff(t) / period).astype(np.int64) - 1)))
-        if missing or seg.link_losses:
-            notes.append(f"boot {k + 1}: {missing} samples missing from the log ({seg.link_losses} link losses): "
-                         f"not bit-exact after the first gap")
+        # a longer interval alone is no loss: the device itself integrates over it when it skipped a sample; frames
+        # lost on the link are (sequence numbers)
+        if seg.frames_lost or seg.link_losses:
+            notes.append(f"boot {k + 1}: {seg.frames_lost} frames lost on the link, {seg.link_losses} link losses: "
+                         f"not bit-exact after the first loss")
         index = {int(v): i for i, v in enumerate(t)}
         wins: List[Tuple[int, int, bool]] = []
         start: Optional[int] = None

@@ -81,3 +81,19 @@ def test_malformed_raw_log_row_names_its_line(tmp_path: Path) -> None:
     p = _cli("replay", str(src), "-o", str(tmp_path / "o.csv"))
     assert p.returncode == 2 and ":5:" in p.stderr and "Traceback" not in p.stderr, p.stderr
     assert not (tmp_path / "o.csv").exists()
+
+
+def test_frames_lost_on_the_link_are_noted_but_a_longer_interval_is_not(tmp_path: Path) -> None:
+    src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+    _write(src, HELLO + " reason=boot", 2000, 30)
+    lines = src.read_text().splitlines()
+    # a sample the device skipped (its dt doubles: the device integrates over it too): still exact
+    lines = [ln for ln in lines if not ln.startswith("0.012000,")]
+    src.write_text("\n".join(lines) + "\n")
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode == 0 and "bit for bit" in p.stdout and "note" not in p.stderr, (p.stdout, p.stderr)
+    # frames the receiver counted as lost: noted
+    lines.insert(10, "# lost 2 frames (expected seq 20, got 22)")
+    src.write_text("\n".join(lines) + "\n")
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode == 0 and "2 frames lost on the link" in p.stderr and "bit for bit" not in p.stdout
