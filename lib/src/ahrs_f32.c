@@ -1,6 +1,7 @@
 /* 6-axis attitude filter, float path: the algorithm of ahrs_q16.c in float (same steps, same formulas). */
 #include "imuq/ahrs_f32.h"
 #include "imuq/quat_f32.h"
+#include "ahrs_fixed.h"
 #include <math.h>
 
 #define STATE_FLAGS (AHRS_FLAG_INITIALISED | AHRS_FLAG_STARTUP | AHRS_FLAG_RECOVERING | AHRS_FLAG_AT_REST | \
@@ -26,7 +27,6 @@ void ahrs_f32_settings_default(ahrs_f32_settings_t *s)
 }
 
 static float clampf(float v, float lo, float hi) { return !(v >= lo) ? lo : (v > hi ? hi : v); }
-static uint32_t add_sat_u32(uint32_t a, uint32_t b) { return a + b < a ? 0xFFFFFFFFu : a + b; }
 
 void ahrs_f32_init(ahrs_f32_t *f, const ahrs_f32_settings_t *sp, imuq_gyro_range_t gyro_range,
                    imuq_accel_range_t accel_range)
@@ -167,7 +167,7 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
             }
         }
     }
-    if (!accept) f->reject_time = add_sat_u32(f->reject_time, dt_us);
+    if (!accept) f->reject_time = fx_add_upto(f->reject_time, dt_us, UINT32_MAX);
 
     /* rest detection and bias tracking at rest: as ahrs_q16.c (the low-pass of a rest candidate, its warm-up
      * factor dt / span rounded to Q16 as there) */
@@ -177,22 +177,24 @@ static uint32_t update_core(ahrs_f32_t *f, const float g[3], const float a[3], i
         int still = cand;
         if (cand) {
             float k;
-            f->lp_time = f->lp_time >= 250000u - dt_us || dt_us >= 250000u ? 250000u : f->lp_time + dt_us;
-            if (f->lp_time < 250000u) {
+            f->lp_time = fx_add_upto(f->lp_time, dt_us, AHRS_REST_LP_US);
+            if (f->lp_time < AHRS_REST_LP_US) {
                 k = (float)(dt_us < 65536u ? (dt_us << 16) / f->lp_time : 65536u) * (1.0f / 65536.0f);
             } else {
-                k = dt_us >= 250000u ? 1.0f : (float)dt_us * (1.0f / 250000.0f);
+                k = dt_us >= AHRS_REST_LP_US ? 1.0f : (float)dt_us * (1.0f / (float)AHRS_REST_LP_US);
             }
             f->acc_lp.x += (a[0] - f->acc_lp.x) * k;
             f->acc_lp.y += (a[1] - f->acc_lp.y) * k;
             f->acc_lp.z += (a[2] - f->acc_lp.z) * k;
-            if (f->lp_time < 250000u) f->acc_ref = f->acc_lp; /* still averaging */
+            if (f->lp_time < AHRS_REST_LP_US) f->acc_ref = f->acc_lp; /* still averaging */
             still = fabsf(f->acc_lp.x - f->acc_ref.x) <= s->rest_tilt && fabsf(f->acc_lp.y - f->acc_ref.y) <= s->rest_tilt &&
                     fabsf(f->acc_lp.z - f->acc_ref.z) <= s->rest_tilt;
         }
         if (still) {
-            f->rest_time = add_sat_u32(f->rest_time, dt_us);
-            for (i = 0; i < 3; i++) f->rest_sum[i] += g[i] * (float)dt_us; /* used until the rest is confirmed */
+            if (f->rest_time < s->rest_time_us) { /* the window's sum, until the rest is confirmed */
+                for (i = 0; i < 3; i++) f->rest_sum[i] += g[i] * (float)dt_us;
+            }
+            f->rest_time = fx_add_upto(f->rest_time, dt_us, UINT32_MAX);
         } else {
             f->rest_time = 0;
             f->rest_sum[0] = f->rest_sum[1] = f->rest_sum[2] = 0.0f;

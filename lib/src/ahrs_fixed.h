@@ -88,6 +88,12 @@ FX_INLINE int32_t fx_mulr(int32_t a, int32_t b, unsigned n)
     return neg ? -(int32_t)r : (int32_t)r;
 }
 
+/* min(a + b, limit) for a <= limit, without wrapping (e.g. a time span that saturates). */
+FX_INLINE uint32_t fx_add_upto(uint32_t a, uint32_t b, uint32_t limit)
+{
+    return b >= limit || a >= limit - b ? limit : a + b;
+}
+
 /* Saturate a 64-bit value to int32. */
 FX_INLINE int32_t fx_sat32(int64_t x)
 {

@@ -26,7 +26,6 @@ void ahrs_q16_settings_default(ahrs_q16_settings_t *s)
 }
 
 static int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
-static uint32_t add_sat_u32(uint32_t a, uint32_t b) { return a + b < a ? 0xFFFFFFFFu : a + b; }
 /* accel Q14 -> Q26 for the rest low-pass, clamped to +-15 g (a rest is near 1 g; differences then fit int32) */
 static int32_t acc26(int32_t a_q14) { return clamp32(a_q14, -15 * 16384, 15 * 16384) * 4096; }
 
@@ -231,7 +230,7 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
             }
         }
     }
-    if (!accept) f->reject_time = add_sat_u32(f->reject_time, dt_us);
+    if (!accept) f->reject_time = fx_add_upto(f->reject_time, dt_us, UINT32_MAX);
 
     /* rest detection and bias tracking at rest. A rest candidate (gyro below rest_rate, |a| near 1 g) must also keep
      * the gravity direction: the accelerometer's low-pass over the candidate (a running mean over its first
@@ -243,22 +242,24 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
         int still = cand;
         if (cand) {
             uint32_t k24;
-            f->lp_time = f->lp_time >= 250000u - dt_us || dt_us >= 250000u ? 250000u : f->lp_time + dt_us;
-            if (f->lp_time < 250000u) {
+            f->lp_time = fx_add_upto(f->lp_time, dt_us, AHRS_REST_LP_US);
+            if (f->lp_time < AHRS_REST_LP_US) {
                 /* the running mean: dt / span, span < 250 000 us, in Q16 (32-bit division), exact in float */
                 k24 = (dt_us < 65536u ? (dt_us << 16) / f->lp_time : 65536u) << 8;
             } else {
-                k24 = dt_us >= 250000u ? 1u << 24 : (dt_us * 4295u + 32u) >> 6;
+                k24 = dt_us >= AHRS_REST_LP_US ? 1u << 24 : (dt_us * 4295u + 32u) >> 6;
             }
             for (i = 0; i < 3; i++) {
                 f->acc_lp26[i] += fx_mulr(acc26(a[i]) - f->acc_lp26[i], (int32_t)k24, 24);
-                if (f->lp_time < 250000u) f->acc_ref26[i] = f->acc_lp26[i]; /* still averaging */
+                if (f->lp_time < AHRS_REST_LP_US) f->acc_ref26[i] = f->acc_lp26[i]; /* still averaging */
                 still = still && fx_uabs(f->acc_lp26[i] - f->acc_ref26[i]) <= (uint32_t)f->rest_tilt26;
             }
         }
         if (still) {
-            f->rest_time = add_sat_u32(f->rest_time, dt_us);
-            for (i = 0; i < 3; i++) f->rest_sum[i] += fx_smul64(w[i] + b25[i], (int32_t)dt_us); /* until confirmed */
+            if (f->rest_time < f->rest_time_us) { /* the window's sum, until the rest is confirmed (bounded) */
+                for (i = 0; i < 3; i++) f->rest_sum[i] += fx_smul64(w[i] + b25[i], (int32_t)dt_us);
+            }
+            f->rest_time = fx_add_upto(f->rest_time, dt_us, UINT32_MAX);
         } else {
             f->rest_time = 0;
             for (i = 0; i < 3; i++) {
@@ -272,11 +273,11 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
     if (f->rest_time >= f->rest_time_us && f->rest_time != 0) {
         fl |= AHRS_FLAG_AT_REST;
         if (f->rest_k_us != 0 && f->rest_time - dt_us < f->rest_time_us) {
-            /* rest confirmed: the bias is the mean gyro over the whole rest window, rounded to rate25 (one 64-bit
-             * division per rest), saturated just inside +-1 rad/s */
+            /* rest confirmed by this sample: the bias is the mean gyro over the whole rest window, rounded to
+             * rate25 (one 64-bit division per rest), saturated just inside +-1 rad/s. |sum| <= 2^25 x (rest_time_us
+             * + dt) us: no overflow; C99 division truncates, +-half rounds ties away. */
+            int64_t half = (int64_t)(f->rest_time / 2u);
             for (i = 0; i < 3; i++) {
-                /* |sum| <= 2^25 x 2^32 us: no overflow; C99 division truncates, +-half rounds ties away */
-                int64_t half = (int64_t)(f->rest_time / 2u);
                 int64_t m = (f->rest_sum[i] >= 0 ? f->rest_sum[i] + half : f->rest_sum[i] - half) /
                             (int64_t)f->rest_time;
                 int32_t b = m >= IMUQ_RATE25_ONE ? IMUQ_RATE25_ONE - 1
@@ -285,8 +286,7 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
             }
         } else if (f->rest_k_us != 0) {
             /* then the running mean of the rest while it is shorter than rest_tau_us, a time constant after */
-            uint32_t span = f->rest_time;
-            uint32_t rk = span < f->rest_tau_us ? 0x80000000u / span : f->rest_k_us;
+            uint32_t rk = f->rest_time < f->rest_tau_us ? 0x80000000u / f->rest_time : f->rest_k_us;
             uint64_t k64 = fx_umul64(rk, dt_us);
             int32_t k = k64 > 0x7FFFFFFFu ? 0x7FFFFFFF : (int32_t)k64;
             for (i = 0; i < 3; i++) f->bias31[i] = fx_sat32((int64_t)f->bias31[i] + fx_mulr(w[i] * 64, k, 31));

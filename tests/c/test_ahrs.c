@@ -201,6 +201,26 @@ static void test_slow_turn_is_no_rest(void **st)
     assert_true(fabs(ahrs_f32_get_bias(&g).x) < 0.3 * w);
 }
 
+/* Days at rest (here 3.2 M samples of 100 ms: 89 h) with a large bias: the rest window's sum is bounded (it is
+ * only kept until the rest is confirmed), so no 64-bit overflow (UBSan) and the bias stays the gyro's mean. */
+static void test_long_rest_keeps_the_window_sum_bounded(void **st)
+{
+    ahrs_q16_t f;
+    vec3_q16_t b;
+    int32_t i;
+    (void)st;
+    ahrs_q16_init(&f, NULL, IMUQ_GYRO_2000DPS, IMUQ_ACCEL_16G);
+    b.x = b.y = b.z = 65000; /* 0.99 rad/s */
+    ahrs_q16_set_bias(&f, b);
+    for (i = 0; i < 3200000; i++) {
+        /* 930 counts = 56.7 deg/s = 0.990 rad/s on every axis: gyro - bias is well below rest_rate */
+        ahrs_q16_update_raw(&f, sample(0, 0, 2048, 930, 930, 930), i == 0 ? 0u : 100000u);
+    }
+    assert_true(ahrs_q16_get_flags(&f) & AHRS_FLAG_AT_REST);
+    b = ahrs_q16_get_bias(&f);
+    assert_true(fabs(b.x / 65536.0 - 930.0 / 16.4 * 3.14159265358979 / 180.0) < 1e-4);
+}
+
 static void test_f32_nan_inf_never_poison(void **st)
 {
     ahrs_f32_t g;
@@ -252,6 +272,7 @@ int main(void)
         cmocka_unit_test(test_rest_bias_and_calibration),
         cmocka_unit_test(test_rest_bias_is_the_mean_of_the_rest),
         cmocka_unit_test(test_slow_turn_is_no_rest),
+        cmocka_unit_test(test_long_rest_keeps_the_window_sum_bounded),
         cmocka_unit_test(test_f32_nan_inf_never_poison),
         cmocka_unit_test(test_getters_gravity_linear),
     };

@@ -29,6 +29,10 @@
 #define AHRS_CAL_MIN_SAMPLES 16
 #define AHRS_CAL_MAX_SAMPLES 65535 /* later samples are not accumulated */
 
+/* Time constant of the rest test's accelerometer low-pass (a running mean over its first AHRS_REST_LP_US), us.
+ * ahrs_q16.c's Q24 factor 4295 / 2^6 is 2^24 / this value. */
+#define AHRS_REST_LP_US 250000u
+
 /* Settings; ahrs_q16_settings_default gives the documented defaults (they work untuned). Q16 values. */
 typedef struct {
     q16_t kp;                /* proportional gain, 1/s (default 0.5) */
