@@ -14,7 +14,8 @@ FW_LDFLAGS := -nostartfiles -Lfirmware/boards/common -Wl,--gc-sections --specs=n
 FW_APP_SRCS := $(sort $(wildcard firmware/app/*.c)) firmware/common/ringbuf.c firmware/drivers/mpu6050.c
 FW_QEMU_SRCS := firmware/boards/common/qemu_sim.c firmware/boards/common/semihost.c firmware/sim/mpu6050_model.c
 FW_BOARD_SRCS = $(sort $(wildcard firmware/boards/$(1)/*.c)) firmware/boards/common/startup_common.c \
-                firmware/boards/common/uart_ring.c firmware/boards/common/data_ready.c
+                firmware/boards/common/uart_ring.c firmware/boards/common/data_ready.c \
+                firmware/boards/common/hal_cortexm.c
 
 FW_CPU_qemu-m3 := $(M3_FLAGS)
 FW_CPU_qemu-m0 := $(M0_FLAGS)

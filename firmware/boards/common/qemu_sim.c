@@ -114,22 +114,7 @@ hal_status_t hal_i2c_write_read(uint8_t addr7, const uint8_t *wdata, size_t wlen
     return HAL_OK;
 }
 
-uint32_t hal_irq_save(void)
-{
-    return cm_primask_save();
-}
-
-void hal_irq_restore(uint32_t saved)
-{
-    cm_primask_restore(saved);
-}
-
 void hal_exit(uint32_t code)
 {
     semihost_exit(code);
-}
-
-void hal_reset(void)
-{
-    cm_system_reset();
 }

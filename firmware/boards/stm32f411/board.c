@@ -426,25 +426,10 @@ hal_status_t hal_i2c_write_read(uint8_t addr7, const uint8_t *wdata, size_t wlen
     return HAL_OK;
 }
 
-/* ---- critical section, lifetime ---- */
-uint32_t hal_irq_save(void)
-{
-    return cm_primask_save();
-}
-
-void hal_irq_restore(uint32_t saved)
-{
-    cm_primask_restore(saved);
-}
-
+/* ---- lifetime (critical section and reset: boards/common/hal_cortexm.c) ---- */
 /* A real board has no host to report to: exit means reset (fault handlers land here too). */
 void hal_exit(uint32_t code)
 {
     (void)code;
-    cm_system_reset();
-}
-
-void hal_reset(void)
-{
     cm_system_reset();
 }
