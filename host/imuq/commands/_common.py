@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import argparse
+import math
+from typing import Callable
 
 from ..transport import DEFAULT_BAUD
 
@@ -21,3 +23,16 @@ def summary_line(rx, records: int, elapsed: float, reconnects: int = 0) -> str:
             f"lost {st.lost} in {st.gaps} gaps, CRC errors {lk.crc_errors}, framing errors "
             f"{lk.cobs_errors + lk.short_frames + lk.oversize}, device resets {st.resets}"
             + (f", reconnections {reconnects}" if reconnects else ""))
+
+
+def positive(kind: str) -> Callable[[str], float]:
+    """argparse type: a positive finite number; the error names the option's quantity (kind)."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"{kind} must be a positive finite number, got {text!r}")
+        return v
+    return parse

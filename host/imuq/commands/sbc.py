@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from typing import Any, List, Optional, TextIO
 
 from .. import csvio, sim
 from ..errors import CliError
+from ..telemetry import euler_deg
+from ._common import positive
 from ..mpu6050 import MPU6050, SensorError
 from ..sbc import (Acquisition, FilterUnavailable, SerialOut, SystemClock, open_filter, open_i2c, open_serial,
                    request_data_ready_line)
@@ -26,16 +27,6 @@ def _address(text: str) -> int:
     return v
 
 
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
-
-
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "sbc", help="read an MPU-6050 on this board's I2C bus and run the filter (or --simulate)",
@@ -47,7 +38,7 @@ def register(sub: Any) -> None:
     p.add_argument("--address", type=_address, default=0x68, help="sensor I2C address (default 0x68; 0x69: AD0 high)")
     p.add_argument("--gpio-chip", default=None, help="GPIO chip of the INT line (default gpiochip0 with --gpio-line)")
     p.add_argument("--gpio-line", type=int, default=None, help="GPIO line offset wired to INT (else: poll INT_STATUS)")
-    p.add_argument("--rate", type=_positive, default=500.0, help="sample rate in Hz (default 500; 1000/(1+div))")
+    p.add_argument("--rate", type=positive("rate"), default=500.0, help="sample rate in Hz (default 500; 1000/(1+div))")
     p.add_argument("--dlpf", type=int, choices=range(8), default=None, metavar="0..7",
                    help="DLPF_CFG (default: widest bandwidth below rate/2)")
     p.add_argument("--arith", choices=("q16", "f32"), default="q16", help="filter arithmetic (default q16)")
@@ -61,7 +52,7 @@ def register(sub: Any) -> None:
     p.add_argument("--serial-out", metavar="PORT",
                    help="re-emit the wire protocol (HELLO, ORIENTATION, RAW, STATUS) on a serial port or pyserial URL")
     p.add_argument("--baud", type=int, default=921600, help="--serial-out baud rate (default 921600)")
-    p.add_argument("--duration", type=_positive, default=None, help="stop after S seconds of samples")
+    p.add_argument("--duration", type=positive("duration"), default=None, help="stop after S seconds of samples")
     p.add_argument("--no-filter", action="store_true", help="record samples only (no orientation)")
     g = p.add_argument_group("simulation (no hardware needed)")
     g.add_argument("--simulate", action="store_true", help="simulated MPU-6050 and GPIO line, simulated clock")
@@ -102,14 +93,6 @@ class _Rows:
     def close(self) -> None:
         self.flush()
         self.fh.close()
-
-
-def _euler_deg(q: tuple) -> tuple:
-    w, x, y, z = q
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return math.degrees(roll), math.degrees(pitch), math.degrees(yaw)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -209,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
                     sys.stdout.write(json.dumps(rec) + "\n")
                 elif s.t_us >= next_report:
                     next_report += 1_000_000
-                    view = ("  roll %7.2f  pitch %7.2f  yaw %7.2f deg" % _euler_deg(q)) if q is not None else ""
+                    view = ("  roll %7.2f  pitch %7.2f  yaw %7.2f deg" % euler_deg(*q)) if q is not None else ""
                     print(f"t {t:7.2f} s{view}  {acq.stats.samples} samples  missed {acq.stats.missed}",
                           file=status)
         except SensorError as exc:

@@ -7,18 +7,7 @@ from typing import Any, Dict, List
 
 from .. import csvio, sim
 from ..errors import CliError
-
-
-def _positive(kind: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
-        if not (math.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{kind} must be a positive finite number, got {text!r}")
-        return v
-    return parse
+from ._common import positive
 
 
 def _param(text: str) -> tuple:
@@ -39,8 +28,8 @@ def register(sub: Any) -> None:
     p = sub.add_parser("sim", help="simulate an MPU-6050-like IMU on a motion profile with exact truth",
                        description=f"Profiles -- {profiles}.")
     p.add_argument("--profile", required=True, help=f"motion profile ({', '.join(sim.PROFILES)})")
-    p.add_argument("--rate", type=_positive("rate"), default=1000.0, help="sample rate in Hz (default 1000)")
-    p.add_argument("--duration", type=_positive("duration"), required=True, help="seconds of data")
+    p.add_argument("--rate", type=positive("rate"), default=1000.0, help="sample rate in Hz (default 1000)")
+    p.add_argument("--duration", type=positive("duration"), required=True, help="seconds of data")
     p.add_argument("-o", "--output", required=True, help="IMU CSV to write (t,gx,gy,gz,ax,ay,az)")
     p.add_argument("--truth", help="truth CSV to write (t,qw,qx,qy,qz)")
     p.add_argument("--raw", help="raw counts CSV to write (t_us,gx,gy,gz,ax,ay,az as int16 counts)")
