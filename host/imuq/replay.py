@@ -20,9 +20,6 @@ from numpy.typing import NDArray
 from . import csvio
 from ._native import ahrs as native
 
-GYRO_RANGES_DPS_LIST = list(native.GYRO_RANGES_DPS)  # index = FS_SEL
-ACCEL_RANGES_G_LIST = list(native.ACCEL_RANGES_G)    # index = AFS_SEL
-
 PathLike = Union[str, Path]
 GRAVITY = 9.80665
 
@@ -118,10 +115,10 @@ RAW_LOG_COUNTS = ("t_us", "raw_ax", "raw_ay", "raw_az", "raw_gx", "raw_gy", "raw
 class DeviceSegment:
     """The samples of one boot of the device, as a raw flight log holds them."""
     hello: Dict[str, str]                 # the hello's fields (board, gyro, accel, sample, arith, ...)
-    t_us: NDArray[np.int64]
-    raw: NDArray[np.int16]                # (N, 6) ax, ay, az, gx, gy, gz counts
-    texts: List[Tuple[int, str]] = field(default_factory=list)  # (rows before it, device text line)
     from_boot: bool = False               # starts with a device reset line
+    t_us: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    raw: NDArray[np.int16] = field(default_factory=lambda: np.zeros((0, 6), np.int16))  # ax, ay, az, gx, gy, gz
+    texts: List[str] = field(default_factory=list)  # the device's text lines, in order
     link_losses: int = 0                  # '# link ... lost' lines
     frames_lost: int = 0                  # frames the receiver counted as lost ('# lost N frames')
 
@@ -151,15 +148,9 @@ def read_raw_log(path: PathLike) -> List[DeviceSegment]:
     except (OSError, UnicodeDecodeError) as exc:
         raise ReplayError(f"{name}: cannot read: {exc}") from None
     segs: List[DeviceSegment] = []
-    rows: List[List[int]] = []
+    rows: List[List[List[int]]] = []  # per segment: t_us and the six counts of each row
     cols: Optional[List[int]] = None
     hello: Dict[str, str] = {}
-
-    def close() -> None:
-        if segs:
-            a = np.array(rows, dtype=np.int64).reshape(-1, 7)
-            segs[-1].t_us, segs[-1].raw = a[:, 0].copy(), a[:, 1:7].astype(np.int16)
-
     for lineno, line in enumerate(lines, 1):
         if not line.strip():
             continue
@@ -168,12 +159,10 @@ def read_raw_log(path: PathLike) -> List[DeviceSegment]:
             if text.startswith("hello:") and not segs:
                 hello = _hello_fields(text[len("hello:"):])
             elif text.startswith("device reset: hello:"):
-                close()
-                rows = []
-                segs.append(DeviceSegment(_hello_fields(text[len("device reset: hello:"):]),
-                                          np.zeros(0, np.int64), np.zeros((0, 6), np.int16), from_boot=True))
+                segs.append(DeviceSegment(_hello_fields(text[len("device reset: hello:"):]), from_boot=True))
+                rows.append([])
             elif text.startswith("device:") and segs:
-                segs[-1].texts.append((len(rows), text[len("device:"):].strip()))
+                segs[-1].texts.append(text[len("device:"):].strip())
             elif text.startswith("link") and "lost" in text and segs:
                 segs[-1].link_losses += 1
             elif (m := re.match(r"lost (\d+) frames", text)) and segs:
@@ -184,17 +173,20 @@ def read_raw_log(path: PathLike) -> List[DeviceSegment]:
             if not all(c in header for c in RAW_LOG_COUNTS):
                 raise ReplayError(f"{name}:{lineno}: not an 'imuq log --raw' file (no {','.join(RAW_LOG_COUNTS)})")
             cols = [header.index(c) for c in RAW_LOG_COUNTS]
-            segs.append(DeviceSegment(hello, np.zeros(0, np.int64), np.zeros((0, 6), np.int16)))
+            segs.append(DeviceSegment(hello))
+            rows.append([])
             continue
         parts = line.split(",")
         try:
-            rows.append([int(parts[i]) for i in cols])
+            rows[-1].append([int(parts[i]) for i in cols])
         except (ValueError, IndexError):
             raise ReplayError(f"{name}:{lineno}: malformed raw-log row '{line[:60]}'") from None
     if cols is None:
         raise ReplayError(f"{name}: no header line (empty file?)")
-    close()
-    return [s for s in segs if len(s.t_us)]
+    for seg, r in zip(segs, rows):
+        a = np.array(r, dtype=np.int64).reshape(-1, 7)
+        seg.t_us, seg.raw = a[:, 0].copy(), a[:, 1:7].astype(np.int16)
+    return [seg for seg in segs if len(seg.t_us)]
 
 
 def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int64], NDArray[np.int32], List[str]]:
@@ -209,8 +201,8 @@ def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int
     for k, seg in enumerate(segments):
         h = seg.hello
         try:
-            gyro = GYRO_RANGES_DPS_LIST.index(int(h["gyro"].strip("+-dps")))
-            accel = ACCEL_RANGES_G_LIST.index(int(h["accel"].strip("+-g")))
+            gyro = native.gyro_range_index(int(h["gyro"].strip("+-dps")))
+            accel = native.accel_range_index(int(h["accel"].strip("+-g")))
             rate = int(h["sample"].rstrip("Hz"))
         except (KeyError, ValueError):
             raise ReplayError(f"boot {k + 1}: the log's hello has no usable gyro/accel/sample fields: {h}") from None
@@ -236,7 +228,7 @@ def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int
         index = {int(v): i for i, v in enumerate(t)}
         wins: List[Tuple[int, int, bool]] = []
         start: Optional[int] = None
-        for _, text in seg.texts:  # 'cal start <t_us> samples <n>' ... 'cal end <t_us> result <r>[ restored ...]'
+        for text in seg.texts:  # 'cal start <t_us> samples <n>' ... 'cal end <t_us> result <r>[ restored ...]'
             m = re.match(r"cal (start|end) (\d+)", text)
             if not m:
                 continue
