@@ -24,14 +24,6 @@ static int range_index(long value, const long *table, int n)
     return -1;
 }
 
-static imu_raw_t raw_of(const record_t *rec)
-{
-    imu_raw_t r;
-    r.ax = rec->v[0]; r.ay = rec->v[1]; r.az = rec->v[2];
-    r.gx = rec->v[3]; r.gy = rec->v[4]; r.gz = rec->v[5];
-    return r;
-}
-
 int main(int argc, char **argv)
 {
     static const long gyro_dps[4] = {250, 500, 1000, 2000};
@@ -82,14 +74,14 @@ int main(int argc, char **argv)
         static ahrs_q16_t f;
         quat_q16_t q;
         ahrs_q16_init(&f, NULL, (imuq_gyro_range_t)gi, (imuq_accel_range_t)ai);
-        for (i = 0; i < n; i++) (void)ahrs_q16_update_raw(&f, raw_of(&rec[i]), rec[i].dt_us);
+        for (i = 0; i < n; i++) (void)ahrs_q16_update_raw(&f, imuq_raw_from_counts(rec[i].v), rec[i].dt_us);
         q = ahrs_q16_get_quat(&f);
         printf("updates %lu\nq16 %ld %ld %ld %ld\n", (unsigned long)n, (long)q.w, (long)q.x, (long)q.y, (long)q.z);
     } else {
         static ahrs_f32_t f;
         quat_f32_t q;
         ahrs_f32_init(&f, NULL, (imuq_gyro_range_t)gi, (imuq_accel_range_t)ai);
-        for (i = 0; i < n; i++) (void)ahrs_f32_update_raw(&f, raw_of(&rec[i]), rec[i].dt_us);
+        for (i = 0; i < n; i++) (void)ahrs_f32_update_raw(&f, imuq_raw_from_counts(rec[i].v), rec[i].dt_us);
         q = ahrs_f32_get_quat(&f);
         printf("updates %lu\nf32 %.9g %.9g %.9g %.9g\n", (unsigned long)n, (double)q.w, (double)q.x, (double)q.y,
                (double)q.z);

@@ -349,11 +349,7 @@ size_t ahrs_f32_run(ahrs_f32_t *f, const int16_t *raw, const uint32_t *dt_us, si
 {
     size_t i;
     for (i = 0; i < n; i++) {
-        imu_raw_t r;
-        uint32_t fl;
-        r.ax = raw[6 * i]; r.ay = raw[6 * i + 1]; r.az = raw[6 * i + 2];
-        r.gx = raw[6 * i + 3]; r.gy = raw[6 * i + 4]; r.gz = raw[6 * i + 5];
-        fl = ahrs_f32_update_raw(f, r, dt_us[i]);
+        uint32_t fl = ahrs_f32_update_raw(f, imuq_raw_from_counts(&raw[6 * i]), dt_us[i]);
         if (out != NULL) {
             out[4 * i] = f->att.q.w; out[4 * i + 1] = f->att.q.x; out[4 * i + 2] = f->att.q.y; out[4 * i + 3] = f->att.q.z;
         }

@@ -384,11 +384,7 @@ size_t ahrs_q16_run(ahrs_q16_t *f, const int16_t *raw, const uint32_t *dt_us, si
 {
     size_t i;
     for (i = 0; i < n; i++) {
-        imu_raw_t r;
-        uint32_t fl;
-        r.ax = raw[6 * i]; r.ay = raw[6 * i + 1]; r.az = raw[6 * i + 2];
-        r.gx = raw[6 * i + 3]; r.gy = raw[6 * i + 4]; r.gz = raw[6 * i + 5];
-        fl = ahrs_q16_update_raw(f, r, dt_us[i]);
+        uint32_t fl = ahrs_q16_update_raw(f, imuq_raw_from_counts(&raw[6 * i]), dt_us[i]);
         if (out_q16 != NULL) {
             quat_q16_t q = ahrs_q16_get_quat(f);
             out_q16[4 * i] = q.w; out_q16[4 * i + 1] = q.x; out_q16[4 * i + 2] = q.y; out_q16[4 * i + 3] = q.z;

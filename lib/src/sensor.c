@@ -5,6 +5,14 @@
 static unsigned gyro_index(imuq_gyro_range_t r) { return (unsigned)r <= 3u ? (unsigned)r : 3u; }
 static unsigned accel_index(imuq_accel_range_t r) { return (unsigned)r <= 3u ? (unsigned)r : 3u; }
 
+imu_raw_t imuq_raw_from_counts(const int16_t counts[6])
+{
+    imu_raw_t r;
+    r.ax = counts[0]; r.ay = counts[1]; r.az = counts[2];
+    r.gx = counts[3]; r.gy = counts[4]; r.gz = counts[5];
+    return r;
+}
+
 uint32_t imuq_gyro_range_dps(imuq_gyro_range_t range)
 {
     return 250u << gyro_index(range);

@@ -7,6 +7,8 @@
 
 /* One sample as the chip reports it: signed counts, chip axes (= body axes). */
 typedef struct { int16_t ax, ay, az, gx, gy, gz; } imu_raw_t;
+/* A sample from six counts in the batch functions' row order: ax, ay, az, gx, gy, gz. */
+imu_raw_t imuq_raw_from_counts(const int16_t counts[6]);
 
 /* Full-scale ranges; the value equals the chip's FS_SEL / AFS_SEL register field. An out-of-range value is
  * treated as the largest range (2000 dps / 16 g). */
