@@ -244,7 +244,8 @@ uint32_t ahrs_q16_update_raw(ahrs_q16_t *f, imu_raw_t raw, uint32_t dt_us)
             uint32_t k24;
             f->lp_time = fx_add_upto(f->lp_time, dt_us, AHRS_REST_LP_US);
             if (f->lp_time < AHRS_REST_LP_US) {
-                /* the running mean: dt / span, span < 250 000 us, in Q16 (32-bit division), exact in float */
+                /* the running mean: dt / span (span < AHRS_REST_LP_US) in Q16, one 32-bit division; the float twin
+                 * uses this same Q16 factor */
                 k24 = (dt_us < 65536u ? (dt_us << 16) / f->lp_time : 65536u) << 8;
             } else {
                 k24 = dt_us >= AHRS_REST_LP_US ? 1u << 24 : (dt_us * 4295u + 32u) >> 6;
