@@ -1,8 +1,9 @@
 /* Bench image: 6-axis filter updates between bench_mark() pairs on bench/motion_table.h (a consistent sway of
  * +-15 deg at 5 Hz, up to 470 deg/s, 1 kHz, 2000 dps / 16 g counts), after 0.6 s to settle: NS samples are 1 s,
  * ten estimator blocks and fifty inclination blocks at the defaults (100 ms, 20 ms), so the mean includes every
- * phase's share and the max is the sample that ends an estimator block. Four entries: Q16 from counts and from rate25 / Q16 g, float
- * from counts and from rad/s / g. */
+ * phase's share and the max is the sample that ends an estimator block. Each count is the update alone (from
+ * its mark to the next, less one mark's cost): reading and converting the table is not counted. Four entries:
+ * Q16 from counts and from rate25 / Q16 g, float from counts and from rad/s / g. */
 #include "bench_mark.h"
 #include "imuq/imuq.h"
 #include "motion_table.h"
@@ -45,6 +46,7 @@ int main(void)
         imuq_raw_t r = sample(i);
         bench_mark(10000u + (uint32_t)(i - SETTLE));
         imuq_ahrs_update_raw_q16(&fq, r, 1000u);
+        bench_mark(1); /* the harness's next sample and its conversion are not counted */
     }
     bench_mark(2);
     out_q16 = imuq_ahrs_get_quat_q16(&fq);
@@ -54,6 +56,7 @@ int main(void)
         imuq_vec3_q16_t a = accel_q16(r);
         bench_mark(20000u + (uint32_t)(i - SETTLE));
         imuq_ahrs_update_q16(&fqs, g, a, 1000u);
+        bench_mark(1); /* the harness's next sample and its conversion are not counted */
     }
     bench_mark(3);
     out_q16 = imuq_ahrs_get_quat_q16(&fqs);
@@ -61,6 +64,7 @@ int main(void)
         imuq_raw_t r = sample(i);
         bench_mark(30000u + (uint32_t)(i - SETTLE));
         imuq_ahrs_update_raw_f32(&ff, r, 1000u);
+        bench_mark(1); /* the harness's next sample and its conversion are not counted */
     }
     bench_mark(4);
     out_f32 = imuq_ahrs_get_quat_f32(&ff);
@@ -69,6 +73,7 @@ int main(void)
         imuq_vec3_f32_t g = gyro_si(r), a = accel_g(r);
         bench_mark(40000u + (uint32_t)(i - SETTLE));
         imuq_ahrs_update_f32(&fs, g, a, 1000u);
+        bench_mark(1); /* the harness's next sample and its conversion are not counted */
     }
     bench_mark(5);
     out_f32 = imuq_ahrs_get_quat_f32(&fs);

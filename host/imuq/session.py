@@ -60,11 +60,15 @@ def describe_garbage(sample: bytes, url: str) -> str:
 
 @dataclass
 class RateMeter:
-    """Output rate over a sliding window of arrival times (host clock) and of device timestamps."""
+    """Output rate over a sliding window of the frames' device timestamps (seconds): the rate the device produces,
+    whatever the link's buffering or an emulator's speed does to arrival times. A timestamp going backwards (a
+    device reset) restarts the window."""
     window_s: float = 2.0
     times: List[float] = field(default_factory=list)
 
     def add(self, t: float) -> None:
+        if self.times and t < self.times[-1]:
+            self.times.clear()
         self.times.append(t)
         cut = t - self.window_s
         while self.times and self.times[0] < cut:
@@ -145,7 +149,7 @@ class Session:
                 raise ProtocolMismatch(describe_garbage(bytes(self._sample), self.url))
         for ev in events:
             if isinstance(ev, P.Orientation):
-                self.rate.add(now)
+                self.rate.add(ev.t_us / 1e6)
         return events
 
     def _try_reconnect(self) -> List[Event]:

@@ -85,11 +85,16 @@ FX_INLINE int32_t fx_round32(int32_t x, unsigned n)
 }
 
 /* round(x / 2^n) with ties up, floor((x + 2^(n-1)) / 2^n), branch-free for the per-sample sums (2 <= n <= 30;
- * x < 2^31 - 2^(n-1)). Through the unsigned offset x + 2^31, so no negative value is ever shifted. */
+ * x < 2^31 - 2^(n-1)). C99 leaves the right shift of a negative value to the implementation: where it
+ * sign-extends (GCC, Clang, IAR, Keil: the test is a constant, folded away) the plain shift is the floor, two
+ * instructions; elsewhere the same value through the unsigned offset x + 2^31 (no negative value shifted). */
 FX_INLINE int32_t fx_round_up32(int32_t x, unsigned n)
 {
-    uint32_t u = (uint32_t)x + 0x80000000u + ((uint32_t)1 << (n - 1));
-    return (int32_t)(u >> n) - (int32_t)(0x80000000u >> n);
+    if ((-1 >> 1) == -1) return (x + ((int32_t)1 << (n - 1))) >> n;
+    {
+        uint32_t u = (uint32_t)x + 0x80000000u + ((uint32_t)1 << (n - 1));
+        return (int32_t)(u >> n) - (int32_t)(0x80000000u >> n);
+    }
 }
 
 /* round(a*b / 2^n), ties away from zero; caller guarantees the result fits in int32. */

@@ -110,3 +110,15 @@ def test_a_session_counts_the_last_frame_before_the_link_died(n: int, lead: bool
         assert sess.rx.stats.frames == n and sess.rx.stats.lost == 0 and sess.rx.decoder.pending == 0
     finally:
         sess.close()
+
+
+def test_rate_meter_counts_device_time_and_restarts_on_a_reset() -> None:
+    from imuq.session import RateMeter
+    m = RateMeter(window_s=2.0)
+    for i in range(301):  # 100 Hz of device time, whatever the arrival times were
+        m.add(10.0 + i / 100.0)
+    assert abs(m.rate() - 100.0) < 1e-9
+    m.add(0.5)  # the device reset: its clock starts again
+    assert m.rate() == 0.0
+    m.add(0.51)
+    assert abs(m.rate() - 100.0) < 1e-9
