@@ -124,12 +124,24 @@ def score(tr: Trial, q: np.ndarray) -> Tuple[float, float]:
     return m["inclination_rms_deg"], m["total_rms_deg"]
 
 
+def decimate(tr: Trial, k: int) -> Trial:
+    """The trial at 1/k of its rate: gyro and accelerometer as means of k samples (as a sensor's output data rate
+    behind its digital low-pass gives them), each mean stamped and scored at its block's last sample."""
+    n = len(tr) // k * k
+    last = np.arange(k - 1, n, k)
+    truth = Truth(tr.truth.t[last], tr.truth.q[last], tr.truth.scored[last], tr.truth.has_movement)
+    return Trial(tr.name, tr.t_us[last], tr.gyro[:n].reshape(-1, k, 3).mean(axis=1),
+                 tr.accel[:n].reshape(-1, k, 3).mean(axis=1), truth)
+
+
 def run(filters: Sequence[str], trials: Sequence[str], data: Path = DATA,
-        progress: Optional[Callable[[str], None]] = None) -> Dict[str, Dict[str, Tuple[float, float]]]:
-    """{filter: {trial: (inclination RMS, total RMS)}} in degrees."""
+        progress: Optional[Callable[[str], None]] = None, k: int = 1) -> Dict[str, Dict[str, Tuple[float, float]]]:
+    """{filter: {trial: (inclination RMS, total RMS)}} in degrees (every trial decimated by k)."""
     res: Dict[str, Dict[str, Tuple[float, float]]] = {f: {} for f in filters}
     for name in trials:
         tr = load(name, data)
+        if k > 1:
+            tr = decimate(tr, k)
         for f in filters:
             t0 = time.perf_counter()
             res[f][name] = score(tr, FILTERS[f][1](tr))
@@ -161,7 +173,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--trials", default="", help="comma-separated name prefixes (default: all)")
     ap.add_argument("--data", type=Path, default=DATA)
     ap.add_argument("--out", type=Path, help="write the markdown table here")
+    ap.add_argument("--decimate", type=int, default=1, metavar="K",
+                    help="run at 1/K of the recorded rate (means of K samples; default 1: as recorded)")
     a = ap.parse_args(argv)
+    if not 1 <= a.decimate <= 100:
+        ap.error(f"--decimate must be 1..100, got {a.decimate}")
     filters = [f for f in a.filters.split(",") if f]
     bad = [f for f in filters if f not in FILTERS]
     if bad:
@@ -173,9 +189,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not names:
         ap.error(f"no trials in {a.data}")
     t0 = time.perf_counter()
-    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True))
+    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True), k=a.decimate)
     md = table(res, names)
-    text = (f"BROAD dev trials ({len(names)}), inclination RMS / total RMS after removing the mean heading "
+    rate = "" if a.decimate == 1 else (f", decimated to {load(names[0], a.data).rate_hz / a.decimate:.1f} Hz "
+                                       f"(means of {a.decimate} samples)")
+    text = (f"BROAD dev trials ({len(names)}){rate}, inclination RMS / total RMS after removing the mean heading "
             f"offset (deg), one parameter set for all trials; {time.perf_counter() - t0:.0f} s\n\n{md}\n")
     print()
     print(text)

@@ -15,6 +15,7 @@ BENCH_TARGETS += bench-compare
 # scored with the dataset's metrics; the table goes to build/bench/broad.md
 bench-broad: $(BUILD)/libimuq.so $(BENCH_PY_STAMP)
 	$(VPY) bench/broad.py --out $(BUILD)/bench/broad.md
+	$(VPY) bench/broad.py --decimate 3 --filters q16,f32,vqf --out $(BUILD)/bench/broad-95hz.md
 BENCH_TARGETS += bench-broad
 
 # host driver for callgrind: the library as the host links it (build/libimuq.a, -O2)

@@ -151,3 +151,19 @@ def test_eval_files_in_small_blocks_equal_evaluate(tmp_path: Path, monkeypatch) 
     assert r.matched == keep.sum() and r.unmatched == 0
     for k in m:
         assert r.metrics[k] == pytest.approx(m[k], abs=1e-9), k
+
+
+def test_decimate_gives_block_means_scored_at_each_block_end() -> None:
+    """bench/broad.py --decimate K: the sensor at 1/K of the rate (means of K samples), truth at the block's last
+    sample; the trailing partial block is dropped."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    import broad
+    tr = broad.load(TRIALS[0])
+    d = broad.decimate(tr, 3)
+    n = len(tr) // 3
+    assert len(d) == n and len(d.truth) == n
+    assert np.array_equal(d.t_us, tr.t_us[2:3 * n:3])
+    np.testing.assert_allclose(d.gyro[5], tr.gyro[15:18].mean(axis=0), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(d.accel[-1], tr.accel[3 * n - 3:3 * n].mean(axis=0), rtol=0, atol=1e-12)
+    assert np.array_equal(d.truth.scored, tr.truth.scored[2:3 * n:3])
+    assert abs(d.rate_hz - tr.rate_hz / 3) < 0.01
