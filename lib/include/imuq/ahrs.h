@@ -1,4 +1,5 @@
-/* 6-axis attitude filter, shared by both arithmetics: settings (integer units), flags, calibration results. */
+/* 6-axis attitude filter, shared by both arithmetics: settings (integer units), flags, calibration results
+ * (the file's documentation block follows). */
 #ifndef IMUQ_AHRS_H
 #define IMUQ_AHRS_H
 
@@ -46,10 +47,10 @@ extern "C" {
 #define IMUQ_AHRS_FLAG_ACCEL_MOVING   0x0800u /**< sample: | |a| - 1 g | > 0.1 g (linear acceleration; used) */
 
 /* Calibration results (imuq_ahrs_calibrate_finish_*): > 0 is the number of samples averaged. */
-#define IMUQ_AHRS_CAL_NOT_STARTED (-1)
+#define IMUQ_AHRS_CAL_NOT_STARTED (-1) /**< finish without a start (or a second finish): bias unchanged */
 #define IMUQ_AHRS_CAL_TOO_FEW     (-2) /**< fewer than IMUQ_AHRS_CAL_MIN_SAMPLES samples */
 #define IMUQ_AHRS_CAL_MOVED       (-3) /**< not still throughout (see calibrate_finish): bias unchanged */
-#define IMUQ_AHRS_CAL_MIN_SAMPLES 16
+#define IMUQ_AHRS_CAL_MIN_SAMPLES 16 /**< fewest samples a calibration averages */
 #define IMUQ_AHRS_CAL_MAX_SAMPLES 65535 /**< later samples are not accumulated */
 
 /** Settings, in integer physical units, shared by both arithmetics (the same values give the same filter).
@@ -86,19 +87,27 @@ typedef struct {
 
 /** Integer bookkeeping of a filter, part of both states (touch only through the filter functions). */
 typedef struct {
-    uint32_t dt_max_us, rest_time_us, recovery_us, sub_us, est_us; /* from the settings */
-    uint32_t flags;          /* state flags of the last update */
-    uint32_t rest_time;      /* us still in a row (saturates) */
-    uint32_t startup_left;   /* us left of the start-up period */
-    uint32_t recovery_left;  /* us left of the recovery period */
-    uint32_t sub_time, est_time; /* us in the inclination block, in the estimator block */
-    uint16_t sub_flags;      /* sample flags seen in the inclination block (saturation) */
-    uint16_t est_n;          /* samples in the estimator block */
-    uint16_t cal_n;          /* samples in the running calibration */
-    uint8_t sub_n, sub_na;   /* samples in the inclination block; those with a usable accelerometer */
-    uint8_t gyro_range, accel_range; /* from the settings */
-    uint8_t rest_seed;       /* 1: the next inclination block re-seeds the rest low-passes (calibrate_start) */
-    uint16_t avg_n, avg_blocks; /* start-up: inclination blocks averaged so far, to average (tau_rest_us) */
+    uint32_t dt_max_us;      /**< settings' dt_max_us */
+    uint32_t rest_time_us;   /**< settings' rest_time_us */
+    uint32_t recovery_us;    /**< settings' recovery_us */
+    uint32_t sub_us;         /**< settings' inclination_period_us */
+    uint32_t est_us;         /**< settings' estimator_period_us */
+    uint32_t flags;          /**< flags of the last update (the state flags persist) */
+    uint32_t rest_time;      /**< us still in a row (saturates) */
+    uint32_t startup_left;   /**< us left of the start-up period */
+    uint32_t recovery_left;  /**< us left of the recovery period */
+    uint32_t sub_time;       /**< us in the inclination block */
+    uint32_t est_time;       /**< us in the estimator block */
+    uint16_t sub_flags;      /**< sample flags seen in the inclination block (saturation) */
+    uint16_t est_n;          /**< samples in the estimator block */
+    uint16_t cal_n;          /**< samples in the running calibration */
+    uint8_t sub_n;           /**< samples in the inclination block */
+    uint8_t sub_na;          /**< ... of them with a usable accelerometer */
+    uint8_t gyro_range;      /**< settings' gyro_range */
+    uint8_t accel_range;     /**< settings' accel_range */
+    uint8_t rest_seed;       /**< 1: the next inclination block re-seeds the rest low-passes (calibrate_start) */
+    uint16_t avg_n;          /**< start-up: inclination blocks averaged so far */
+    uint16_t avg_blocks;     /**< start-up: inclination blocks to average (tau_rest_us) */
 } imuq_ahrs_core_t;
 
 /** The defaults, as a constant initialiser. */
@@ -107,7 +116,7 @@ typedef struct {
                                     20000u, 100000u, 100000u}
 /** The defaults, as an object. */
 extern const imuq_ahrs_settings_t imuq_ahrs_settings_default_value;
-/** Fill *s with the defaults. */
+/** Fill *s with the defaults (s must not be NULL). */
 void imuq_ahrs_settings_default(imuq_ahrs_settings_t *s);
 /** sizeof(imuq_ahrs_settings_t), for bindings that mirror the struct. */
 size_t imuq_ahrs_settings_size(void);

@@ -1,4 +1,5 @@
-/* 6-axis attitude filter, float path: the algorithm of ahrs_q16.h in single-precision float, any IMU. */
+/** @file
+ * 6-axis attitude filter, float path: the algorithm of ahrs_q16.h in single-precision float, any IMU. */
 #ifndef IMUQ_AHRS_F32_H
 #define IMUQ_AHRS_F32_H
 
@@ -15,39 +16,59 @@ extern "C" {
 
 /** Filter state: caller-allocated, touch only through the functions (algorithm: imuq/ahrs.h). */
 typedef struct {
-    imuq_ahrs_core_t core;
+    imuq_ahrs_core_t core;        /**< integer bookkeeping shared with the Q16 twin */
     /* derived constants */
-    float gyro_fs;                /* rad/s: SI saturation threshold */
-    float w_acc, w_rest;          /* inclination low-pass natural frequencies sqrt2 / tau, rad/s */
-    float w_mot;                  /* ... in motion now (phase_adapt: between w_acc and w_rest) */
-    float k_rf;                   /* rest detection low-pass: 1 / time constant, per us */
-    float rest_g2, rest_a2;       /* rest thresholds squared: (rad/s)^2, g^2 */
-    float sb0, pb0, ps0;          /* initial bias sigma (rad/s); the initial variances (the caps) */
-    float vb, vs;                 /* process noise per second: bias (rad/s)^2, scale */
-    float wm, wr, sm2, sr2;       /* measurement noise: W = w / T + sigma^2 (motion, rest) */
-    float clip, bmax, smax;       /* motion innovation clip (rad/s), estimate limits */
+    float gyro_fs;                /**< rad/s: SI saturation threshold */
+    float w_acc;                  /**< inclination low-pass natural frequency sqrt2 / tau_acc, rad/s */
+    float w_rest;                 /**< ... sqrt2 / tau_rest, rad/s */
+    float w_mot;                  /**< ... in motion now (phase_adapt: between w_acc and w_rest) */
+    float k_rf;                   /**< rest detection low-pass: 1 / time constant, per us */
+    float rest_g2;                /**< rest gyro threshold squared, (rad/s)^2 */
+    float rest_a2;                /**< rest accelerometer threshold squared, g^2 */
+    float sb0;                    /**< initial bias sigma, rad/s */
+    float pb0;                    /**< initial bias variance (the cap) */
+    float ps0;                    /**< initial scale variance (the cap) */
+    float vb;                     /**< bias process noise per second, (rad/s)^2 */
+    float vs;                     /**< scale process noise per second */
+    float wm;                     /**< measurement noise W = w / T + sigma^2: w in motion */
+    float wr;                     /**< ... w at rest */
+    float sm2;                    /**< ... sigma^2 in motion */
+    float sr2;                    /**< ... sigma^2 at rest */
+    float clip;                   /**< motion innovation clip, rad/s */
+    float bmax;                   /**< bias estimate limit, rad/s */
+    float smax;                   /**< scale estimate limit */
     /* attitude */
-    imuq_integrate_f32_t gyr;          /* q_gyr: strapdown, body -> quasi-inertial */
-    imuq_quat_f32_t acc;               /* q_acc: inclination correction, quasi-inertial -> earth */
-    float lp_v[3], lp_y[3], lp_c[3]; /* inertial low-pass of the accelerometer (g), state-variable form, Kahan */
-    float rinv;                   /* 1 / |lp_y|, refreshed per estimator block (0: unknown) */
+    imuq_integrate_f32_t gyr;          /**< q_gyr: strapdown, body -> quasi-inertial */
+    imuq_quat_f32_t acc;               /**< q_acc: inclination correction, quasi-inertial -> earth */
+    float lp_v[3];                /**< inertial low-pass of the accelerometer (g), velocity state */
+    float lp_y[3];                /**< ... output */
+    float lp_c[3];                /**< ... Kahan compensation of lp_y */
+    float rinv;                   /**< 1 / |lp_y|, refreshed per estimator block (0: unknown) */
     /* rest detection */
-    float rg_y[3], ra_y[3];       /* gyro (rad/s) and accelerometer (g) low-passes */
-    float ms_g, ms_a;             /* mean-square deviations from them */
+    float rg_y[3];                /**< gyro low-pass, rad/s */
+    float ra_y[3];                /**< accelerometer low-pass, g */
+    float ms_g;                   /**< mean-square gyro deviation from rg_y */
+    float ms_a;                   /**< mean-square accelerometer deviation from ra_y */
     /* bias (rad/s) and scale correction; covariance (block diagonal: two packed 3x3) */
-    float x[6];
-    float p[12];
+    float x[6];                   /**< estimate: bias x, y, z (rad/s), scale correction x, y, z */
+    float p[12];                  /**< covariance: two packed symmetric 3x3 blocks */
     /* inclination block sums */
-    float ai_sum[3], g_sum[3], a_sum[3];
+    float ai_sum[3];              /**< R_gyr a summed (quasi-inertial accelerometer) */
+    float g_sum[3];               /**< gyro summed */
+    float a_sum[3];               /**< accelerometer summed */
     /* estimator block sums: R_gyr, R_gyr diag(rate), corrections (quasi-inertial rotation vectors) */
-    float gsum[9], usum[9], phi[3];
-    float h_v[14], h_y[14];       /* low-passes of the regressor rows and of their product with the estimate */
-    float accel_g[3];             /* last accelerometer sample, g */
-    float cal_sum[3];             /* calibration: gyro summed (rad/s) */
-    uint32_t cal_moved;           /* calibration: not still at some block */
+    float gsum[9];                /**< R_gyr summed */
+    float usum[9];                /**< R_gyr diag(rate) summed */
+    float phi[3];                 /**< corrections summed (quasi-inertial rotation vectors) */
+    float h_v[14];                /**< low-passes of the regressor rows */
+    float h_y[14];                /**< low-passes of their product with the estimate */
+    float accel_g[3];             /**< last accelerometer sample, g */
+    float cal_sum[3];             /**< calibration: gyro summed (rad/s) */
+    uint32_t cal_moved;           /**< calibration: not still at some block */
 } imuq_ahrs_f32_t;
 
-/** Reset to identity, not initialised, zero bias. settings NULL = defaults (clamped copy kept). */
+/** Reset to identity, not initialised, zero bias. settings NULL = defaults; out-of-range settings are clamped
+ * (imuq_ahrs_settings_t ranges), the caller's struct is not modified. */
 void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *settings);
 /** One sample from any IMU: gyro rad/s, accelerometer in g (specific force: +1 g up at rest), dt_us since the
  * previous sample (the rate holds over that interval). Returns the flags (imuq/ahrs.h).
@@ -68,7 +89,7 @@ imuq_vec3_f32_t imuq_ahrs_get_gravity_f32(const imuq_ahrs_f32_t *f);    /**< uni
 imuq_vec3_f32_t imuq_ahrs_get_linear_accel_f32(const imuq_ahrs_f32_t *f); /**< last accel minus gravity, body, g */
 imuq_vec3_f32_t imuq_ahrs_get_bias_f32(const imuq_ahrs_f32_t *f);       /**< gyro bias estimate, rad/s */
 imuq_vec3_f32_t imuq_ahrs_get_scale_f32(const imuq_ahrs_f32_t *f);      /**< gyro scale correction (rate x (1 + s)) */
-uint32_t imuq_ahrs_get_flags_f32(const imuq_ahrs_f32_t *f);
+uint32_t imuq_ahrs_get_flags_f32(const imuq_ahrs_f32_t *f);             /**< flags of the last update (0 after init) */
 /** Set the bias estimate (rad/s, clamped to the settings' limit; non-finite ignored), e.g. from storage. */
 void imuq_ahrs_set_bias_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t bias_rads);
 
@@ -77,6 +98,9 @@ void imuq_ahrs_set_bias_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t bias_rads);
  * too few samples, or moved (an inclination block of the window was no rest candidate: the rest test's RMS gyro
  * or accelerometer deviation above rest_gyro_mdps / rest_accel_mg). The filter keeps running meanwhile. */
 void imuq_ahrs_calibrate_start_f32(imuq_ahrs_f32_t *f);
+/** Ends the calibration: the sample count (IMUQ_AHRS_CAL_MIN_SAMPLES..IMUQ_AHRS_CAL_MAX_SAMPLES; bias = the mean,
+ * clamped to bias_max_mdps, its variance reset to the rest value), or IMUQ_AHRS_CAL_NOT_STARTED / _TOO_FEW / _MOVED
+ * with the bias unchanged. CALIBRATING is cleared in every case. */
 int32_t imuq_ahrs_calibrate_finish_f32(imuq_ahrs_f32_t *f);
 /** The wire outputs in Q16.16: every component of imuq_ahrs_get_quat_f32 and imuq_ahrs_get_bias_f32 times 2^16,
  * rounded to nearest (ties away from zero) from the exact float value, saturating at IMUQ_Q16_MIN / IMUQ_Q16_MAX
@@ -89,6 +113,7 @@ size_t imuq_ahrs_state_size_f32(void); /**< sizeof(imuq_ahrs_f32_t), for binding
  * NULL). Returns n. */
 size_t imuq_ahrs_run_f32(imuq_ahrs_f32_t *f, const float *si, const uint32_t *dt_us, size_t n, float *out,
                          uint32_t *out_flags);
+/** Batch helper of imuq_ahrs_update_raw_f32 (raw rows, as above); out and out_flags may be NULL. Returns n. */
 size_t imuq_ahrs_run_raw_f32(imuq_ahrs_f32_t *f, const int16_t *raw, const uint32_t *dt_us, size_t n, float *out,
                              uint32_t *out_flags);
 

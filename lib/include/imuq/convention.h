@@ -1,5 +1,13 @@
-/* Frame conventions and sensor mounting: the library's quaternions in the ENU, NED or NWU convention, and the 24
- * axis-aligned mountings of the sensor on the body. Integer-only Q16 twins (no float, Cortex-M0) and float twins. */
+/** @file
+ * Frame conventions and sensor mounting: the library's quaternions in the ENU, NED or NWU convention, and the 24
+ * axis-aligned mountings of the sensor on the body. Integer-only Q16 twins (no float, Cortex-M0) and float twins.
+ *
+ * Q16 rounding of the quaternion functions here: every output component is a sum of +-input components times
+ * 1, 1/sqrt(2) or 1/2, formed exactly and rounded once to nearest (ties away from zero), saturating at
+ * IMUQ_Q16_MIN/IMUQ_Q16_MAX. With 1/sqrt(2) it is correctly rounded while the sum stays below 2^31 in magnitude
+ * (every input component below 16384.0), and within 0.53 LSB of exact beyond. Vector functions are exact (axis
+ * swaps and negations; -IMUQ_Q16_MIN saturates to IMUQ_Q16_MAX). The float twins round each sum and product once.
+ * A convention or mounting value outside its enum is treated as the identity (ENU, IMUQ_MOUNT_PXPYPZ). */
 #ifndef IMUQ_CONVENTION_H
 #define IMUQ_CONVENTION_H
 
@@ -22,16 +30,10 @@ extern "C" {
  * NED pitch = -ENU pitch, NED yaw = 90 deg - ENU yaw; NWU roll, pitch = ENU's, NWU yaw = ENU yaw - 90 deg.
  * A value outside the enum is treated as IMUQ_CONVENTION_ENU. */
 typedef enum {
-    IMUQ_CONVENTION_ENU = 0,
-    IMUQ_CONVENTION_NED = 1,
-    IMUQ_CONVENTION_NWU = 2
+    IMUQ_CONVENTION_ENU = 0, /**< earth east-north-up, body forward-left-up: the library's own (identity) */
+    IMUQ_CONVENTION_NED = 1, /**< earth north-east-down, body forward-right-down (aerospace, MAVLink) */
+    IMUQ_CONVENTION_NWU = 2  /**< earth north-west-up, body forward-left-up */
 } imuq_convention_t;
-
-/* Q16 rounding of the quaternion functions here: every output component is a sum of +-input components times
- * 1, 1/sqrt(2) or 1/2, formed exactly and rounded once to nearest (ties away from zero), saturating at
- * IMUQ_Q16_MIN/IMUQ_Q16_MAX. With 1/sqrt(2) it is correctly rounded while the sum stays below 2^31 in magnitude (every
- * input component below 16384.0), and within 0.53 LSB of exact beyond. Vector functions are exact (axis swaps
- * and negations; -IMUQ_Q16_MIN saturates to IMUQ_Q16_MAX). The float twins round each sum and product once. */
 
 /** q (body -> earth, the library's ENU/FLU) as the same attitude in convention c (body -> earth of c). */
 imuq_quat_q16_t imuq_quat_to_convention_q16(imuq_quat_q16_t q, imuq_convention_t c);
@@ -44,28 +46,48 @@ imuq_vec3_q16_t imuq_earth_to_convention_q16(imuq_vec3_q16_t v, imuq_convention_
 /** A body-frame vector of the library (FLU) in the body axes of c (NED: FRD (x, -y, -z); NWU: FLU). */
 imuq_vec3_q16_t imuq_body_to_convention_q16(imuq_vec3_q16_t v, imuq_convention_t c);
 /** Batch helper (bindings): n quaternions q16[4*i..] (w,x,y,z) through imuq_quat_to_convention_q16 into
- * out[4*i..]; out may be q16 (in place). Returns n. */
+ * out[4*i..] (neither may be NULL); out may be q16 (in place). Returns n. */
 size_t imuq_quat_to_convention_run_q16(const int32_t *q16, size_t n, imuq_convention_t c, int32_t *out);
 
 imuq_quat_f32_t imuq_quat_to_convention_f32(imuq_quat_f32_t q, imuq_convention_t c);   /**< float twin */
 imuq_quat_f32_t imuq_quat_from_convention_f32(imuq_quat_f32_t q, imuq_convention_t c); /**< float twin */
-imuq_vec3_f32_t imuq_convention_euler_f32(imuq_quat_f32_t q, imuq_convention_t c);     /**< float twin (imuq_quat_to_euler_f32) */
+/** float twin (Euler angles as imuq_quat_to_euler_f32) */
+imuq_vec3_f32_t imuq_convention_euler_f32(imuq_quat_f32_t q, imuq_convention_t c);
 imuq_vec3_f32_t imuq_earth_to_convention_f32(imuq_vec3_f32_t v, imuq_convention_t c);  /**< float twin */
 imuq_vec3_f32_t imuq_body_to_convention_f32(imuq_vec3_f32_t v, imuq_convention_t c);   /**< float twin */
-size_t imuq_quat_to_convention_run_f32(const float *q, size_t n, imuq_convention_t c, float *out); /**< float twin */
+/** float twin (out may be q: in place) */
+size_t imuq_quat_to_convention_run_f32(const float *q, size_t n, imuq_convention_t c, float *out);
 
 /** Mounting of the sensor on the body: the body's x, y and z axes as signed sensor axes, P/N (+/-) then X/Y/Z for
  * body x, y, z in turn. IMUQ_MOUNT_PXNZPY: body x = +sensor X, body y = -sensor Z, body z = +sensor Y. These are
  * the 24 right-handed ones; a value outside them is treated as IMUQ_MOUNT_PXPYPZ (the identity). Remap the
  * samples before the filter (gyro and accelerometer alike) and its quaternion is the body's. */
 typedef enum {
-    IMUQ_MOUNT_PXPYPZ = 0, IMUQ_MOUNT_PXNYNZ, IMUQ_MOUNT_PXPZNY, IMUQ_MOUNT_PXNZPY,
-    IMUQ_MOUNT_NXPYNZ, IMUQ_MOUNT_NXNYPZ, IMUQ_MOUNT_NXPZPY, IMUQ_MOUNT_NXNZNY,
-    IMUQ_MOUNT_PYPXNZ, IMUQ_MOUNT_PYNXPZ, IMUQ_MOUNT_PYPZPX, IMUQ_MOUNT_PYNZNX,
-    IMUQ_MOUNT_NYPXPZ, IMUQ_MOUNT_NYNXNZ, IMUQ_MOUNT_NYPZNX, IMUQ_MOUNT_NYNZPX,
-    IMUQ_MOUNT_PZPXPY, IMUQ_MOUNT_PZNXNY, IMUQ_MOUNT_PZPYNX, IMUQ_MOUNT_PZNYPX,
-    IMUQ_MOUNT_NZPXNY, IMUQ_MOUNT_NZNXPY, IMUQ_MOUNT_NZPYPX, IMUQ_MOUNT_NZNYNX,
-    IMUQ_MOUNT_COUNT
+    IMUQ_MOUNT_PXPYPZ = 0,   /**< body x = +X, y = +Y, z = +Z (sensor axes): the identity */
+    IMUQ_MOUNT_PXNYNZ,       /**< body x = +X, y = -Y, z = -Z (sensor axes) */
+    IMUQ_MOUNT_PXPZNY,       /**< body x = +X, y = +Z, z = -Y (sensor axes) */
+    IMUQ_MOUNT_PXNZPY,       /**< body x = +X, y = -Z, z = +Y (sensor axes) */
+    IMUQ_MOUNT_NXPYNZ,       /**< body x = -X, y = +Y, z = -Z (sensor axes) */
+    IMUQ_MOUNT_NXNYPZ,       /**< body x = -X, y = -Y, z = +Z (sensor axes) */
+    IMUQ_MOUNT_NXPZPY,       /**< body x = -X, y = +Z, z = +Y (sensor axes) */
+    IMUQ_MOUNT_NXNZNY,       /**< body x = -X, y = -Z, z = -Y (sensor axes) */
+    IMUQ_MOUNT_PYPXNZ,       /**< body x = +Y, y = +X, z = -Z (sensor axes) */
+    IMUQ_MOUNT_PYNXPZ,       /**< body x = +Y, y = -X, z = +Z (sensor axes) */
+    IMUQ_MOUNT_PYPZPX,       /**< body x = +Y, y = +Z, z = +X (sensor axes) */
+    IMUQ_MOUNT_PYNZNX,       /**< body x = +Y, y = -Z, z = -X (sensor axes) */
+    IMUQ_MOUNT_NYPXPZ,       /**< body x = -Y, y = +X, z = +Z (sensor axes) */
+    IMUQ_MOUNT_NYNXNZ,       /**< body x = -Y, y = -X, z = -Z (sensor axes) */
+    IMUQ_MOUNT_NYPZNX,       /**< body x = -Y, y = +Z, z = -X (sensor axes) */
+    IMUQ_MOUNT_NYNZPX,       /**< body x = -Y, y = -Z, z = +X (sensor axes) */
+    IMUQ_MOUNT_PZPXPY,       /**< body x = +Z, y = +X, z = +Y (sensor axes) */
+    IMUQ_MOUNT_PZNXNY,       /**< body x = +Z, y = -X, z = -Y (sensor axes) */
+    IMUQ_MOUNT_PZPYNX,       /**< body x = +Z, y = +Y, z = -X (sensor axes) */
+    IMUQ_MOUNT_PZNYPX,       /**< body x = +Z, y = -Y, z = +X (sensor axes) */
+    IMUQ_MOUNT_NZPXNY,       /**< body x = -Z, y = +X, z = -Y (sensor axes) */
+    IMUQ_MOUNT_NZNXPY,       /**< body x = -Z, y = -X, z = +Y (sensor axes) */
+    IMUQ_MOUNT_NZPYPX,       /**< body x = -Z, y = +Y, z = +X (sensor axes) */
+    IMUQ_MOUNT_NZNYNX,       /**< body x = -Z, y = -Y, z = -X (sensor axes) */
+    IMUQ_MOUNT_COUNT         /**< the number of mountings (24), not a mounting */
 } imuq_mount_t;
 
 /** A sensor-axes vector in body axes (exact; -IMUQ_Q16_MIN saturates to IMUQ_Q16_MAX). */

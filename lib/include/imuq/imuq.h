@@ -1,4 +1,5 @@
-/* imuq umbrella header: includes the whole public API. */
+/** @file
+ * imuq umbrella header: includes the whole public API. */
 #ifndef IMUQ_IMUQ_H
 #define IMUQ_IMUQ_H
 

@@ -1,4 +1,5 @@
-/* Quaternion API: the float and Q16.16 twins (quat_*_f32 / quat_*_q16). */
+/** @file
+ * Quaternion API: the float and Q16.16 twins (quat_*_f32 / quat_*_q16). */
 #ifndef IMUQ_QUAT_H
 #define IMUQ_QUAT_H
 
