@@ -43,7 +43,7 @@ extern "C" {
 #define IMUQ_AHRS_FLAG_GYRO_SATURATED 0x0080u /**< sample: a gyro axis at full scale (clipped rate integrated) */
 #define IMUQ_AHRS_FLAG_DT_ZERO        0x0100u /**< sample: dt = 0, ignored (state unchanged) */
 #define IMUQ_AHRS_FLAG_DT_CLAMPED     0x0200u /**< sample: dt > dt_max_us, integrated over dt_max_us only */
-#define IMUQ_AHRS_FLAG_BAD_INPUT      0x0400u /**< sample (float path): non-finite gyro or accel component */
+#define IMUQ_AHRS_FLAG_BAD_INPUT      0x0400u /**< float path: gyro non-finite, or accel non-finite or >= 1e6 g */
 #define IMUQ_AHRS_FLAG_ACCEL_MOVING   0x0800u /**< sample: | |a| - 1 g | > 0.1 g (linear acceleration; used) */
 
 /* Calibration results (imuq_ahrs_calibrate_finish_*): > 0 is the number of samples averaged. */
