@@ -346,7 +346,12 @@ class TableReader:
             try:
                 tb = _pacsv.read_csv(
                     _pa.BufferReader(_pa.py_buffer(run)),
-                    read_options=_pacsv.ReadOptions(column_names=self.header, block_size=1 << 22),
+                    # single-threaded: the prefetch thread already overlaps parsing with the caller's work, and
+                    # a task of Arrow's thread pool still running at interpreter exit aborts the process
+                    # ("terminate called without an active exception", apache/arrow#34314): seen once in CI on a
+                    # refused file
+                    read_options=_pacsv.ReadOptions(column_names=self.header, block_size=1 << 22,
+                                                    use_threads=False),
                     parse_options=_pacsv.ParseOptions(quote_char=False, double_quote=False, escape_char=False,
                                                       ignore_empty_lines=False),
                     convert_options=_pacsv.ConvertOptions(column_types=types, include_columns=list(self.columns),
