@@ -6,7 +6,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import example, given, strategies as st
 
 from exact import ONE, qconj, qdot, qmul, rotate, to_q16, val
 from imuq._native.quat import call
@@ -194,13 +194,21 @@ def test_axis_angle_q16(axis_raw, ang) -> None:
 
 
 @given(unit_f, unit_f, st.integers(0, ONE))
+@example((-1.0, 0.0, 0.0, 1.0), (-1.0, 0.0, 0.0, -1.0), 2)  # found by CI: 90 deg apart, the reference flipped b
 def test_slerp_q16_matches_float64(af, bf, t) -> None:
     a, b = unit(af), unit(bf)
     qa = tuple(int(round(c * ONE)) for c in a)
     qb = tuple(int(round(c * ONE)) for c in b)
     got = np.array(call("imuq_quat_slerp_q16", qa, qb, t)) / ONE
     ref = slerp64(np.array(qa) / ONE, np.array(qb) / ONE, t / ONE)
-    assert np.max(np.abs(got - ref)) * ONE <= 4
+    err = np.max(np.abs(got - ref))
+    if sum(x * y for x, y in zip(qa, qb)) == 0:
+        # a and b exactly 90 deg apart (dot 0 in integers): b and -b are equally short, and float64's dot of the
+        # normalised pair (FMA) may land on either side of 0; either path is right
+        for sb in (1, -1):
+            alt = slerp64(np.array(qa) / ONE, sb * np.array(qb) / ONE, t / ONE, shortest=False)
+            err = min(err, np.max(np.abs(got - alt)))
+    assert err * ONE <= 4
 
 
 def slerp64(a, b, t, shortest=True):
