@@ -48,13 +48,14 @@ static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0},
 
 static int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
-/* saturating a + b, a - b (no wider type) */
-FX_INLINE int32_t sat_add(int32_t a, int32_t b)
+/* saturating a + b, a - b (no wider type); the per-sample code inlines them, the per-block code calls sat_add,
+ * sat_sub (below) */
+FX_INLINE int32_t sat_add_inline(int32_t a, int32_t b)
 {
     if (b > 0 ? a > INT32_MAX - b : a < INT32_MIN - b) return b > 0 ? INT32_MAX : INT32_MIN;
     return a + b;
 }
-FX_INLINE int32_t sat_sub(int32_t a, int32_t b)
+FX_INLINE int32_t sat_sub_inline(int32_t a, int32_t b)
 {
     if (b < 0 ? a > INT32_MAX + b : a < INT32_MIN + b) return b < 0 ? INT32_MAX : INT32_MIN;
     return a - b;
@@ -73,10 +74,14 @@ FX_INLINE int32_t mul_q15_inline(int32_t a, int32_t r)
 
 /* Out of line on Cortex-M0 for the code that runs once per block (flash): mul_q15, and the 64-bit helpers */
 HOT int32_t mul_q15(int32_t a, int32_t r) { return mul_q15_inline(a, r); }
+HOT int32_t sat_add(int32_t a, int32_t b) { return sat_add_inline(a, b); }
+HOT int32_t sat_sub(int32_t a, int32_t b) { return sat_sub_inline(a, b); }
 HOT int64_t smul(int32_t a, int32_t b) { return fx_smul64(a, b); }
 HOT int32_t mulr(int32_t a, int32_t b, unsigned n) { return fx_mulr(a, b, n); }
 HOT int64_t rnd64(int64_t x, unsigned n) { return fx_rshift64(x, n); } /* any x, 1 <= n <= 62 */
 HOT int32_t rnd32(int32_t x, unsigned n) { return fx_round32(x, n); }
+HOT int32_t sat32(int64_t x) { return fx_sat32(x); }
+HOT int32_t rnd64s(int64_t x, unsigned n) { return fx_sat32(fx_rshift64(x, n)); } /* rnd64, saturated to int32 */
 
 /* A factor as mantissa and exponent: value m / 2^(15 + e), |m| in [2^14, 2^15] (or 0); x * value is
  * mul_q15(x, m) shifted by e (rounded right, or saturating left): ~15 significant bits. */
@@ -196,7 +201,7 @@ static void qmul_q30(const int32_t a[4], const int32_t b[4], int32_t p[4])
             int64_t t = smul(a[T[i][k][0]], b[T[i][k][1]]);
             acc += T[i][k][2] > 0 ? t : -t;
         }
-        p[i] = fx_sat32(rnd64(acc, 30));
+        p[i] = rnd64s(acc, 30);
     }
 }
 
@@ -299,7 +304,7 @@ PHASE void phase_initialise(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
     int i;
     for (i = 0; i < 3; i++) a2 += (uint64_t)smul(a[i], a[i]);
     /* shortest rotation from a to z: (|a| + az, ay, -ax, 0), normalised */
-    q[0] = fx_sat32((int64_t)fx_isqrt64(a2) + a[2]);
+    q[0] = sat32((int64_t)fx_isqrt64(a2) + a[2]);
     q[1] = a[1];
     q[2] = -a[0];
     q[3] = 0;
@@ -353,8 +358,8 @@ PHASE void phase_strapdown(imuq_ahrs_q16_t *f, const int32_t g[3], uint32_t dt_u
     int32_t r[3];
     int i;
     for (i = 0; i < 3; i++) {
-        int32_t u = sat_sub(g[i], f->b25[i]);
-        r[i] = sat_add(u, fx_mulr(u, f->k30[i], 30));
+        int32_t u = sat_sub_inline(g[i], f->b25[i]);
+        r[i] = sat_add_inline(u, fx_mulr(u, f->k30[i], 30));
         u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
     }
     w.x = r[0]; w.y = r[1]; w.z = r[2];
@@ -394,7 +399,7 @@ PHASE uint32_t phase_rest(imuq_ahrs_q16_t *f, uint32_t fl)
     int i, still, seed = f->core.rest_seed;
     f->core.rest_seed = 0;
     for (i = 0; i < 3; i++) {
-        int32_t m = fx_sat32((int64_t)mean32(f->g_sum[i], n) * 64); /* rate25 */
+        int32_t m = sat32((int64_t)mean32(f->g_sum[i], n) * 64); /* rate25 */
         if (seed) f->rg_y[i] = m;
         int32_t d = sat_sub(m, f->rg_y[i]);
         dg += dev2(d, 9);
@@ -432,7 +437,7 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
     uint32_t avg = imuq_ahrs_core_average(&f->core);
     int i;
     for (i = 0; i < 3; i++) {
-        int32_t ai = fx_sat32((int64_t)mean32(f->ai_sum[i], na) * 32); /* Q20 -> Q25 */
+        int32_t ai = sat32((int64_t)mean32(f->ai_sum[i], na) * 32); /* Q20 -> Q25 */
         if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
             f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai, f->lp_y[i]), avg));
             f->lp_v[i] = 0;
@@ -441,14 +446,14 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         }
     }
     if (f->rinv != 0) {
-        for (i = 0; i < 3; i++) n[i] = fx_sat32((int64_t)mul_q15(f->lp_y[i], f->rinv) * 64); /* Q30 */
+        for (i = 0; i < 3; i++) n[i] = sat32((int64_t)mul_q15(f->lp_y[i], f->rinv) * 64); /* Q30 */
     } else { /* |y| < 1/2 g: exactly */
         uint64_t e2 = 0;
         uint32_t m;
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
         if (m <= (1u << 20)) return; /* |y| <= 1/32 g: no direction */
-        for (i = 0; i < 3; i++) n[i] = fx_sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
+        for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
     /* z_I = R_acc^T e_z (Q15) */
     z[0] = rnd32(x * zz - w * y, 14);
@@ -479,7 +484,7 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         c[0] = rnd32(sat_sub(mul_q15(n[1], z[2]), mul_q15(n[2], z[1])), 1);
         c[1] = rnd32(sat_sub(mul_q15(n[2], z[0]), mul_q15(n[0], z[2])), 1);
         c[2] = rnd32(sat_sub(mul_q15(n[0], z[1]), mul_q15(n[1], z[0])), 1);
-        r[0] = fx_sat32((int64_t)Q30_ONE + dot);
+        r[0] = sat32((int64_t)Q30_ONE + dot);
         r[1] = 2 * c[0]; r[2] = 2 * c[1]; r[3] = 2 * c[2];
         if (r[0] < (1 << 8) && r[1] == 0 && r[2] == 0 && r[3] == 0) { r[0] = 0; r[1] = Q30_ONE; } /* opposite */
         imuq_fx_normalize4(r);
@@ -507,7 +512,7 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
     for (i = 0; i < 6; i++) h[i] = sh >= 0 ? h20[i] * (1 << sh) : rnd32(h20[i], (unsigned)-sh);
     c = sh + 5; /* h (as Q15) = h20 (as Q20) x 2^c */
     e20 = clamp64(e20, -((int64_t)1 << 40), (int64_t)1 << 40);
-    et = fx_sat32(c >= 0 ? e20 * ((int64_t)1 << c) : rnd64(e20, (unsigned)-c));
+    et = sat32(c >= 0 ? e20 * ((int64_t)1 << c) : rnd64(e20, (unsigned)-c));
     /* w x 2^2c in Q27: w20 x 2^(7 + 2c), saturated */
     j = 7 + 2 * c;
     if (w20 <= 0) wt = 0;
@@ -518,7 +523,7 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
     for (i = 0; i < 6; i++) {
         int64_t acc = 0;
         for (j = 0; j < 6; j++) if (SAME_BLOCK(i, j)) acc += mul_q15(f->p[PIDX[i][j]], h[j]);
-        ph[i] = fx_sat32(rnd64(acc, 3));
+        ph[i] = rnd64s(acc, 3);
     }
     for (i = 0; i < 6; i++) s += mul_q15(ph[i], h[i]);
     if (s <= 0) return;
@@ -538,7 +543,7 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
         if (i < 3) f->b25[i] = sat_add(f->b25[i], mulr(dx, f->sb25, 20));
         else f->k30[i - 3] = sat_add(f->k30[i - 3], mulr(dx, f->ss30, 20));
         for (j = i; j < (i < 3 ? 3 : 6); j++) {
-            f->p[PIDX[i][j]] = sat_sub(f->p[PIDX[i][j]], fx_sat32((int64_t)fac_mul(ph[j], kg[i]) * 8));
+            f->p[PIDX[i][j]] = sat_sub(f->p[PIDX[i][j]], sat32((int64_t)fac_mul(ph[j], kg[i]) * 8));
         }
     }
     for (i = 0; i < 6; i++) if (f->p[PIDX[i][i]] < 0) f->p[PIDX[i][i]] = 0;
@@ -548,7 +553,7 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
 static int32_t times_t(int32_t v30, uint32_t t_us)
 {
     int64_t a = smul(v30, (int32_t)t_us) / 1024;
-    return fx_sat32(a * 4295 / ((int64_t)1 << 22));
+    return sat32(a * 4295 / ((int64_t)1 << 22));
 }
 
 /* Estimator (per estimator block): regressor rows H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body ->
@@ -575,8 +580,8 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
                 gb += mul_q15(f->gsum[3 * m + j], ra[3 * i + m]); /* Q15 x n */
                 ub += mul_q15(f->usum[3 * m + j], ra[3 * i + m]); /* Q14 x n */
             }
-            hin[6 * i + j] = fx_sat32(rnd64(smul(fx_sat32(gb), qn), 30));      /* Q15 */
-            hin[6 * i + 3 + j] = -fx_sat32(rnd64(smul(fx_sat32(ub), qn), 34)); /* rad/s Q10 */
+            hin[6 * i + j] = rnd64s(smul(sat32(gb), qn), 30);      /* Q15 */
+            hin[6 * i + 3 + j] = -rnd64s(smul(sat32(ub), qn), 34); /* rad/s Q10 */
         }
     }
     for (i = 0; i < 2; i++) {
@@ -585,7 +590,7 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
             acc += rnd64(smul(hin[6 * i + j], f->b25[j]), 15);
             acc += rnd64(smul(hin[6 * i + 3 + j], f->k30[j]), 15);
         }
-        hin[12 + i] = fx_sat32(rnd64(acc, 10)); /* rad/s Q15 */
+        hin[12 + i] = rnd64s(acc, 10); /* rad/s Q15 */
     }
     for (i = 0; i < 14; i++) svf16(&f->h_v[i], &f->h_y[i], hin[i], kb, kbd);
     renorm_q30(f->acc);         /* q_acc's length (the small turns lengthen it by turn^2 / 4) */
@@ -623,7 +628,7 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
                 /* e = -phi_E / T + LP(H x) - LP(H) x, rate25; phi_E = R_acc phi (rad Q30) */
                 int64_t pe = 0, e;
                 for (m = 0; m < 3; m++) pe += mul_q15(f->phi[m], ra[3 * i + m]);
-                e = -rnd64(fx_sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
+                e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
                 for (j = 0; j < 3; j++) {
                     e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
                     e -= rnd64(smul(f->h_y[6 * i + 3 + j], f->k30[j]), 15);
@@ -669,7 +674,7 @@ PHASE void phase_adapt(imuq_ahrs_q16_t *f)
         int64_t pz = 0;
         tr += f->p[PIDX[i][i]];
         for (j = 0; j < 3; j++) pz += smul(f->p[PIDX[i][j]], r[6 + j]); /* Q45 */
-        zpz += smul(fx_sat32(rnd64(pz, 15)), r[6 + i]);                /* Q45 */
+        zpz += smul(rnd64s(pz, 15), r[6 + i]);                /* Q45 */
     }
     sh = (tr - rnd64(zpz, 15)) / 2; /* Q30, <= 3/2 */
     if (sh > f->sm30 && f->sm30 > 0) {
@@ -700,7 +705,7 @@ static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3
     }
     if (imuq_ahrs_core_cal_take(&f->core, fl)) {
         if (f->core.cal_n == 1) { f->cal_sum[0] = f->cal_sum[1] = f->cal_sum[2] = 0; f->cal_moved = 0; }
-        for (i = 0; i < 3; i++) f->cal_sum[i] = sat_add(f->cal_sum[i], fx_round32(g[i], 10)); /* rad/s Q15 */
+        for (i = 0; i < 3; i++) f->cal_sum[i] = sat_add_inline(f->cal_sum[i], fx_round32(g[i], 10)); /* rad/s Q15 */
     }
     if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) {
         if (accel_ok) {
@@ -800,9 +805,9 @@ imuq_vec3_q16_t imuq_ahrs_get_gravity_q16(const imuq_ahrs_q16_t *f)
     int32_t q[4];
     imuq_vec3_q16_t v;
     imuq_ahrs_get_quat_q30_q16(f, q);
-    v.x = fx_sat32(rnd64(2 * (smul(q[1], q[3]) - smul(q[0], q[2])), 44));
-    v.y = fx_sat32(rnd64(2 * (smul(q[2], q[3]) + smul(q[0], q[1])), 44));
-    v.z = fx_sat32(rnd64(smul(q[0], q[0]) - smul(q[1], q[1]) - smul(q[2], q[2]) + smul(q[3], q[3]), 44));
+    v.x = rnd64s(2 * (smul(q[1], q[3]) - smul(q[0], q[2])), 44);
+    v.y = rnd64s(2 * (smul(q[2], q[3]) + smul(q[0], q[1])), 44);
+    v.z = rnd64s(smul(q[0], q[0]) - smul(q[1], q[1]) - smul(q[2], q[2]) + smul(q[3], q[3]), 44);
     return v;
 }
 
@@ -839,7 +844,7 @@ void imuq_ahrs_set_bias_q16(imuq_ahrs_q16_t *f, imuq_vec3_q16_t bias)
 {
     const int32_t b[3] = {bias.x, bias.y, bias.z};
     int i;
-    for (i = 0; i < 3; i++) f->b25[i] = clamp32(fx_sat32((int64_t)b[i] * 512), -f->bmax25, f->bmax25);
+    for (i = 0; i < 3; i++) f->b25[i] = clamp32(sat32((int64_t)b[i] * 512), -f->bmax25, f->bmax25);
 }
 
 void imuq_ahrs_calibrate_start_q16(imuq_ahrs_q16_t *f) { imuq_ahrs_core_cal_start(&f->core); }
@@ -852,7 +857,7 @@ int32_t imuq_ahrs_calibrate_finish_q16(imuq_ahrs_q16_t *f)
     if (f->cal_moved) return IMUQ_AHRS_CAL_MOVED;
     for (i = 0; i < 3; i++) {
         /* the mean (rad/s Q15, rounded) -> rate25 */
-        f->b25[i] = clamp32(fx_sat32((int64_t)mean32(f->cal_sum[i], (uint32_t)n) * 1024), -f->bmax25, f->bmax25);
+        f->b25[i] = clamp32(sat32((int64_t)mean32(f->cal_sum[i], (uint32_t)n) * 1024), -f->bmax25, f->bmax25);
         for (j = 0; j < 3; j++) if (j != i) f->p[PIDX[i][j]] = 0;
         f->p[PIDX[i][i]] = f->sr30;
     }
