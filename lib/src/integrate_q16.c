@@ -82,6 +82,18 @@ FX_INLINE int64_t smul64_inline(int32_t a, int32_t b)
 #endif
 }
 
+/* round((a0 b0 + a1 b1 + a2 b2) / 2^30) (fx_round64: ties away from zero) for a result in int32 range: out of line
+ * on ARMv6-M (the three 16x16-product expansions once in flash, ~40 instructions per step more than inline),
+ * inline elsewhere (one SMULL each) */
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+static __attribute__((noinline)) int32_t dot3_q30(int32_t a0, int32_t b0, int32_t a1, int32_t b1, int32_t a2, int32_t b2)
+#else
+FX_INLINE int32_t dot3_q30(int32_t a0, int32_t b0, int32_t a1, int32_t b1, int32_t a2, int32_t b2)
+#endif
+{
+    return fx_round64(smul64_inline(a0, b0) + smul64_inline(a1, b1) + smul64_inline(a2, b2), 30);
+}
+
 /* floor(v / 2^32) for any signed 64-bit v with the result in int32 range; no shift of a negative value. */
 FX_INLINE int32_t floor_div32(int64_t v)
 {
@@ -131,13 +143,13 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
     } else {
         for (i = 0; i < 3; i++) t[i] = h[i];
     }
-    /* q (x) (1, t) = q + q (x) (0, t); every component rounded once */
+    /* q (x) (1, t) = q + q (x) (0, t); every component rounded once (|t| < 2^29: -t is exact) */
     {
         int32_t w = s->q[0], x = s->q[1], y = s->q[2], z = s->q[3];
-        q[0] = w - fx_round64(smul64_inline(x, t[0]) + smul64_inline(y, t[1]) + smul64_inline(z, t[2]), 30);
-        q[1] = x + fx_round64(smul64_inline(w, t[0]) + smul64_inline(y, t[2]) - smul64_inline(z, t[1]), 30);
-        q[2] = y + fx_round64(smul64_inline(w, t[1]) - smul64_inline(x, t[2]) + smul64_inline(z, t[0]), 30);
-        q[3] = z + fx_round64(smul64_inline(w, t[2]) + smul64_inline(x, t[1]) - smul64_inline(y, t[0]), 30);
+        q[0] = w - dot3_q30(x, t[0], y, t[1], z, t[2]);
+        q[1] = x + dot3_q30(w, t[0], y, t[2], z, -t[1]);
+        q[2] = y + dot3_q30(w, t[1], x, -t[2], z, t[0]);
+        q[3] = z + dot3_q30(w, t[2], x, t[1], y, -t[0]);
     }
     /* length: the step multiplies |q|^2 by exactly 1 + |t|^2, undone by q (1 + u)^(-1/2) = q - q (u/2 - 3u^2/8)
      * (u = |t|^2 ~ |h|^2 (1 + 2f), to O(u^3); the correction from the Q15 quaternion and its factor in Q24:
