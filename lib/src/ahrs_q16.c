@@ -113,7 +113,7 @@ HOT int32_t fac_mul(int32_t x, fac_t f)
 }
 
 /* mdeg/s -> rate25 and Q16 rad/s (rounded) */
-static int32_t mdps_to_rate25(uint32_t mdps) { return (int32_t)((fx_umul64(mdps, RATE25_PER_MDPS_Q16) + 32768u) >> 16); }
+HOT int32_t mdps_to_rate25(uint32_t mdps) { return (int32_t)((fx_umul64(mdps, RATE25_PER_MDPS_Q16) + 32768u) >> 16); }
 static uint32_t mdps_to_q16(uint32_t mdps) { return (uint32_t)((fx_umul64(mdps, Q16_PER_MDPS_Q16) + 32768u) >> 16); }
 /* round(num * 2^sh / den) for den > 0 (init and estimator block only: a 64-bit division), saturated to int32 */
 static int32_t ratio(uint64_t num, unsigned sh, uint64_t den)
@@ -335,7 +335,7 @@ static fac_t factor(const imuq_ahrs_q16_t *f, uint32_t t_us, int which)
 }
 
 /* squared deviation d (value in Q(16 + sh)) as Q26 (the square in Q32 / 64), |d| clamped to 1/2 */
-FX_INLINE uint32_t dev2(int32_t d, unsigned sh)
+HOT uint32_t dev2(int32_t d, unsigned sh)
 {
     int32_t v = clamp32(sh ? fx_round32(d, sh) : d, -32768, 32768);
     return (uint32_t)(v * v) >> 6;
