@@ -485,14 +485,14 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         c[1] = rnd32(sat_sub(mul_q15(n[2], z[0]), mul_q15(n[0], z[2])), 1);
         c[2] = rnd32(sat_sub(mul_q15(n[0], z[1]), mul_q15(n[1], z[0])), 1);
         r[0] = sat32((int64_t)Q30_ONE + dot);
-        r[1] = 2 * c[0]; r[2] = 2 * c[1]; r[3] = 2 * c[2];
+        r[1] = sat_add(c[0], c[0]); r[2] = sat_add(c[1], c[1]); r[3] = sat_add(c[2], c[2]); /* 2c, saturated */
         if (r[0] < (1 << 8) && r[1] == 0 && r[2] == 0 && r[3] == 0) { r[0] = 0; r[1] = Q30_ONE; } /* opposite */
         imuq_fx_normalize4(r);
         qmul_q30(q, r, p);
         renorm_q30(p);
         for (i = 0; i < 4; i++) q[i] = p[i];
     }
-    for (i = 0; i < 3; i++) f->phi[i] = sat_add(f->phi[i], 2 * c[i]);
+    for (i = 0; i < 3; i++) f->phi[i] = sat_add(f->phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
 }
 
 /* One scalar Kalman measurement in normalised units: row h (Q20), innovation e (Q20), variance w (Q20).
