@@ -135,13 +135,17 @@ def decimate(tr: Trial, k: int) -> Trial:
 
 
 def run(filters: Sequence[str], trials: Sequence[str], data: Path = DATA,
-        progress: Optional[Callable[[str], None]] = None, k: int = 1) -> Dict[str, Dict[str, Tuple[float, float]]]:
-    """{filter: {trial: (inclination RMS, total RMS)}} in degrees (every trial decimated by k)."""
+        progress: Optional[Callable[[str], None]] = None, k: int = 1,
+        gyro_bias: Optional[np.ndarray] = None) -> Dict[str, Dict[str, Tuple[float, float]]]:
+    """{filter: {trial: (inclination RMS, total RMS)}} in degrees (every trial decimated by k, a constant gyro bias
+    in rad/s added: an uncalibrated sensor)."""
     res: Dict[str, Dict[str, Tuple[float, float]]] = {f: {} for f in filters}
     for name in trials:
         tr = load(name, data)
         if k > 1:
             tr = decimate(tr, k)
+        if gyro_bias is not None:
+            tr = Trial(tr.name, tr.t_us, tr.gyro + gyro_bias, tr.accel, tr.truth)
         for f in filters:
             t0 = time.perf_counter()
             res[f][name] = score(tr, FILTERS[f][1](tr))
@@ -175,9 +179,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--out", type=Path, help="write the markdown table here")
     ap.add_argument("--decimate", type=int, default=1, metavar="K",
                     help="run at 1/K of the recorded rate (means of K samples; default 1: as recorded)")
+    ap.add_argument("--gyro-bias-dps", default="", metavar="X,Y,Z",
+                    help="add this constant gyro bias (deg/s, body axes) to every trial: an uncalibrated sensor")
     a = ap.parse_args(argv)
     if not 1 <= a.decimate <= 100:
         ap.error(f"--decimate must be 1..100, got {a.decimate}")
+    bias = None
+    if a.gyro_bias_dps:
+        try:
+            bias = np.radians(np.array([float(v) for v in a.gyro_bias_dps.split(",")], dtype=np.float64))
+        except ValueError:
+            bias = None
+        if bias is None or bias.shape != (3,) or not np.all(np.isfinite(bias)) or np.any(np.abs(bias) > np.radians(100)):
+            ap.error(f"--gyro-bias-dps takes three finite numbers within +-100, got {a.gyro_bias_dps!r}")
     filters = [f for f in a.filters.split(",") if f]
     bad = [f for f in filters if f not in FILTERS]
     if bad:
@@ -189,10 +203,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not names:
         ap.error(f"no trials in {a.data}")
     t0 = time.perf_counter()
-    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True), k=a.decimate)
+    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True), k=a.decimate, gyro_bias=bias)
     md = table(res, names)
     rate = "" if a.decimate == 1 else (f", decimated to {load(names[0], a.data).rate_hz / a.decimate:.1f} Hz "
                                        f"(means of {a.decimate} samples)")
+    if bias is not None:
+        rate += f", gyro bias ({a.gyro_bias_dps}) deg/s added"
     text = (f"BROAD dev trials ({len(names)}){rate}, inclination RMS / total RMS after removing the mean heading "
             f"offset (deg), one parameter set for all trials; {time.perf_counter() - t0:.0f} s\n\n{md}\n")
     print()

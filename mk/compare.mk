@@ -16,6 +16,7 @@ BENCH_TARGETS += bench-compare
 bench-broad: $(BUILD)/libimuq.so $(BENCH_PY_STAMP)
 	$(VPY) bench/broad.py --out $(BUILD)/bench/broad.md
 	$(VPY) bench/broad.py --decimate 3 --filters q16,f32,vqf --out $(BUILD)/bench/broad-95hz.md
+	$(VPY) bench/broad.py --gyro-bias-dps 3,-2,1.5 --filters q16,f32,vqf --out $(BUILD)/bench/broad-bias3.md
 BENCH_TARGETS += bench-broad
 
 # host driver for callgrind: the library as the host links it (build/libimuq.a, -O2)

@@ -167,3 +167,27 @@ def test_decimate_gives_block_means_scored_at_each_block_end() -> None:
     np.testing.assert_allclose(d.accel[-1], tr.accel[3 * n - 3:3 * n].mean(axis=0), rtol=0, atol=1e-12)
     assert np.array_equal(d.truth.scored, tr.truth.scored[2:3 * n:3])
     assert abs(d.rate_hz - tr.rate_hz / 3) < 0.01
+
+
+def test_gyro_bias_option_adds_the_bias_and_refuses_bad_values() -> None:
+    """bench/broad.py --gyro-bias-dps: an uncalibrated sensor (make bench-broad runs 3,-2,1.5)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    import broad
+    seen = {}
+
+    def spy(tr: "broad.Trial") -> np.ndarray:
+        seen["gyro"] = tr.gyro.copy()
+        return np.tile([1.0, 0.0, 0.0, 0.0], (len(tr), 1))
+
+    broad.FILTERS["spy"] = ("spy", spy)
+    try:
+        broad.run(["spy"], TRIALS[:1], gyro_bias=np.radians([3.0, -2.0, 1.5]))
+    finally:
+        del broad.FILTERS["spy"]
+    plain = broad.load(TRIALS[0]).gyro
+    np.testing.assert_allclose(seen["gyro"] - plain, np.tile(np.radians([3.0, -2.0, 1.5]), (len(plain), 1)),
+                               rtol=0, atol=1e-12)
+    for bad in ("3,x", "1,2", "nan,0,0", "200,0,0"):
+        with pytest.raises(SystemExit) as e:
+            broad.main(["--gyro-bias-dps", bad, "--filters", "q16"])
+        assert e.value.code == 2
