@@ -9,29 +9,45 @@ size_t imuq_ahrs_settings_size(void) { return sizeof(imuq_ahrs_settings_t); }
 
 static uint32_t clampu(uint32_t v, uint32_t lo, uint32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
+/* The ranges of the uint32 settings, tau_acc_us to dt_max_us in declaration order (imuq/ahrs.h), each end as
+ * d x 10^e in one byte, R(d, e) = 16 d + e; PREV: the setting declared just before (clamped first). */
+#define R(d, e) (16 * (d) + (e))
+#define PREV 0xFF
+#define N_RANGES 19
+static const unsigned char RANGE[N_RANGES][2] = {
+    {R(1, 5), R(6, 7)}, {R(1, 4), PREV},     /* tau_acc_us, tau_rest_us */
+    {R(1, 2), R(1, 4)}, {R(1, 1), R(1, 4)}, {R(1, 0), R(1, 4)}, {R(1, 0), R(1, 4)}, /* bias sigmas, walk */
+    {R(1, 2), R(5, 4)}, {R(1, 1), R(1, 5)},  /* bias_max_mdps, motion_clip_mdps */
+    {R(0, 0), R(5, 4)}, {R(0, 0), R(1, 5)}, {R(0, 0), R(1, 5)}, /* scale sigma, walk, max */
+    {R(1, 0), R(1, 5)}, {R(1, 0), R(1, 3)}, {R(0, 0), R(6, 7)}, {R(1, 4), R(1, 7)}, /* rest */
+    {R(0, 0), R(6, 7)},                      /* recovery_us */
+    {R(1, 3), R(1, 5)}, {PREV, R(1, 6)},     /* inclination_period_us, estimator_period_us */
+    {R(1, 0), R(1, 6)}};                     /* dt_max_us */
+/* the 19 are one run of uint32 (no padding) */
+typedef char imuq_settings_run_check[offsetof(imuq_ahrs_settings_t, dt_max_us) -
+                                     offsetof(imuq_ahrs_settings_t, tau_acc_us) == 4 * (N_RANGES - 1) ? 1 : -1];
+
+static uint32_t range_end(unsigned char c, uint32_t prev)
+{
+    uint32_t v = c >> 4;
+    unsigned e = c & 15u;
+    if (c == PREV) return prev;
+    while (e-- > 0) v *= 10u;
+    return v;
+}
+
 void imuq_ahrs_settings_clamp(imuq_ahrs_settings_t *s)
 {
+    unsigned char *base = (unsigned char *)s + offsetof(imuq_ahrs_settings_t, tau_acc_us);
+    uint32_t prev = 0;
+    int i;
     if ((unsigned)s->gyro_range > (unsigned)IMUQ_GYRO_2000DPS) s->gyro_range = IMUQ_GYRO_2000DPS;
     if ((unsigned)s->accel_range > (unsigned)IMUQ_ACCEL_16G) s->accel_range = IMUQ_ACCEL_16G;
-    s->tau_acc_us = clampu(s->tau_acc_us, 100000u, 60000000u);
-    s->tau_rest_us = clampu(s->tau_rest_us, 10000u, s->tau_acc_us);
-    s->bias_sigma_init_mdps = clampu(s->bias_sigma_init_mdps, 100u, 10000u);
-    s->bias_sigma_motion_mdps = clampu(s->bias_sigma_motion_mdps, 10u, 10000u);
-    s->bias_sigma_rest_mdps = clampu(s->bias_sigma_rest_mdps, 1u, 10000u);
-    s->bias_walk_mdps = clampu(s->bias_walk_mdps, 1u, 10000u);
-    s->bias_max_mdps = clampu(s->bias_max_mdps, 100u, 50000u);
-    s->motion_clip_mdps = clampu(s->motion_clip_mdps, 10u, 100000u);
-    s->scale_sigma_init_ppm = clampu(s->scale_sigma_init_ppm, 0u, 50000u);
-    s->scale_walk_ppm = clampu(s->scale_walk_ppm, 0u, 100000u);
-    s->scale_max_ppm = clampu(s->scale_max_ppm, 0u, 100000u);
-    s->rest_gyro_mdps = clampu(s->rest_gyro_mdps, 1u, 100000u);
-    s->rest_accel_mg = clampu(s->rest_accel_mg, 1u, 1000u);
-    s->rest_time_us = clampu(s->rest_time_us, 0u, 60000000u);
-    s->rest_filter_us = clampu(s->rest_filter_us, 10000u, 10000000u);
-    s->recovery_us = clampu(s->recovery_us, 0u, 60000000u);
-    s->inclination_period_us = clampu(s->inclination_period_us, 1000u, 100000u);
-    s->estimator_period_us = clampu(s->estimator_period_us, s->inclination_period_us, 1000000u);
-    s->dt_max_us = clampu(s->dt_max_us, 1u, 1000000u);
+    for (i = 0; i < N_RANGES; i++) {
+        uint32_t *v = (uint32_t *)(void *)(base + 4 * i);
+        *v = clampu(*v, range_end(RANGE[i][0], prev), range_end(RANGE[i][1], prev));
+        prev = *v;
+    }
 }
 
 void imuq_ahrs_core_reset(imuq_ahrs_core_t *c, const imuq_ahrs_settings_t *s)
