@@ -34,6 +34,13 @@
 #else
 #define HOT static inline
 #endif
+/* Small helpers out of line on Cortex-M0 (flash; clamp32 is also called per sample, ~75 instructions per update
+ * on M0), left to the compiler elsewhere */
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#define BLOCK static __attribute__((noinline))
+#else
+#define BLOCK static
+#endif
 #if defined(__GNUC__)
 #define PHASE static __attribute__((noinline))
 #else
@@ -46,7 +53,7 @@ static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0},
                                          {0, 0, 0, 6, 7, 8}, {0, 0, 0, 7, 9, 10}, {0, 0, 0, 8, 10, 11}};
 #define SAME_BLOCK(i, j) (((i) < 3) == ((j) < 3))
 
-static int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
+BLOCK int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 /* saturating a + b, a - b (no wider type); the per-sample code inlines them, the per-block code calls sat_add,
  * sat_sub (below) */
@@ -126,7 +133,7 @@ static int32_t ratio(uint64_t num, unsigned sh, uint64_t den)
     return r > 0x7FFFFFFFu ? INT32_MAX : (int32_t)r;
 }
 /* low-pass factor k = dt x w (w per us, Q40) in Q31, at most kmax */
-static int32_t lp_k31(uint32_t w40, uint32_t dt_us, int32_t kmax)
+BLOCK int32_t lp_k31(uint32_t w40, uint32_t dt_us, int32_t kmax)
 {
     uint64_t k = fx_umul64(w40, dt_us) >> 9;
     return k > (uint64_t)kmax ? kmax : (int32_t)k;
@@ -342,7 +349,7 @@ HOT uint32_t dev2(int32_t d, unsigned sh)
 }
 static uint32_t q26_to_q32(uint32_t v) { return v > 0x3FFFFFFu ? UINT32_MAX : v << 6; }
 /* mean-square tracker: ms += k (x - ms), Q32 */
-static uint32_t ms_step(uint32_t ms, uint32_t x, fac_t k)
+BLOCK uint32_t ms_step(uint32_t ms, uint32_t x, fac_t k)
 {
     /* in Q30 to keep the difference in int32 (x, ms < 2^32) */
     int32_t d = (int32_t)(x >> 2) - (int32_t)(ms >> 2);
