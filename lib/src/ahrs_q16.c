@@ -34,7 +34,7 @@
 #else
 #define HOT static inline
 #endif
-/* Small helpers out of line on Cortex-M0 (flash; clamp32 is also called per sample, ~75 instructions per update
+/* Small helpers out of line on Cortex-M0 (flash; clamp32 is also called per sample, ~55-75 instructions per update
  * on M0), left to the compiler elsewhere */
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
 #define BLOCK static __attribute__((noinline))
@@ -52,6 +52,8 @@
 static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0}, {2, 4, 5, 0, 0, 0},
                                          {0, 0, 0, 6, 7, 8}, {0, 0, 0, 7, 9, 10}, {0, 0, 0, 8, 10, 11}};
 #define SAME_BLOCK(i, j) (((i) < 3) == ((j) < 3))
+/* i mod 3 for i < 5: the cyclic index pairs (i + 1, i + 2) of a cross product's component i */
+static const unsigned char CYC[5] = {0, 1, 2, 0, 1};
 
 BLOCK int32_t clamp32(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static int64_t clamp64(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
@@ -473,9 +475,10 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         d[2] > -SMALL_TURN && dot > 0) {
         int32_t d25[3], c25[3], t0, t1, t2, t3;
         for (i = 0; i < 3; i++) d25[i] = rnd32(d[i], 5);
-        c[0] = rnd32(d25[1] * z[2] - d25[2] * z[1], 11); /* Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
-        c[1] = rnd32(d25[2] * z[0] - d25[0] * z[2], 11);
-        c[2] = rnd32(d25[0] * z[1] - d25[1] * z[0], 11);
+        for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
+            int j = CYC[i + 1], m = CYC[i + 2];
+            c[i] = rnd32(d25[j] * z[m] - d25[m] * z[j], 11);
+        }
         for (i = 0; i < 3; i++) c25[i] = rnd32(c[i], 5);
         t0 = -(x * c25[0] + y * c25[1] + zz * c25[2]);
         t1 = w * c25[0] + y * c25[2] - zz * c25[1];
@@ -488,11 +491,12 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
     } else {
         /* the shortest arc (1 + n.z_I, n x z_I) normalised, in Q30 */
         int32_t r[4], p[4];
-        c[0] = rnd32(sat_sub(mul_q15(n[1], z[2]), mul_q15(n[2], z[1])), 1);
-        c[1] = rnd32(sat_sub(mul_q15(n[2], z[0]), mul_q15(n[0], z[2])), 1);
-        c[2] = rnd32(sat_sub(mul_q15(n[0], z[1]), mul_q15(n[1], z[0])), 1);
         r[0] = sat32((int64_t)Q30_ONE + dot);
-        r[1] = sat_add(c[0], c[0]); r[2] = sat_add(c[1], c[1]); r[3] = sat_add(c[2], c[2]); /* 2c, saturated */
+        for (i = 0; i < 3; i++) { /* c = n x z_I / 2, r = 2c (saturated) */
+            int j = CYC[i + 1], m = CYC[i + 2];
+            c[i] = rnd32(sat_sub(mul_q15(n[j], z[m]), mul_q15(n[m], z[j])), 1);
+            r[i + 1] = sat_add(c[i], c[i]);
+        }
         if (r[0] < (1 << 8) && r[1] == 0 && r[2] == 0 && r[3] == 0) { r[0] = 0; r[1] = Q30_ONE; } /* opposite */
         imuq_fx_normalize4(r);
         qmul_q30(q, r, p);
