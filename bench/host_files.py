@@ -5,9 +5,10 @@ the same files: wall-clock time and peak resident memory (ru_maxrss of each comm
 
 The recording: `imuq sim --profile drone --rate 1000 --duration 10000` (10 M rows, 1.3 GB) with its truth. The
 baseline is the package and C library of commit BASELINE taken from git (git archive), its library built with the
-host C compiler, run with the same Python. Outputs of both are compared (replay: identical quaternions; eval: the
-same inclination and final error to 1e-6 deg; the heading-aligned total may differ where the old search returned an
-offset worse than none). Timings on a shared machine are what they are: the ratios are the result.
+host C compiler, run with the same Python. Outputs of both are compared (replay: the same rows and times; their
+quaternions differ, the baseline's filter being the one before issue 10, so eval and plot of both read today's
+estimates; eval: the same inclination and final error to 1e-6 deg; the heading-aligned total may differ where the
+old search returned an offset worse than none). Timings on a shared machine are what they are: the ratios are the result.
 Usage: python bench/host_files.py BUILD_DIR [--rows N] [--no-baseline]
 """
 from __future__ import annotations
@@ -111,9 +112,12 @@ def main() -> int:
         for f in (est, png):
             if f.exists():
                 f.unlink()
+        # eval and plot of both read today's estimates (the baseline's filter is the one before issue 10, so its
+        # replay gives other quaternions): the same input, the same answers expected
+        est_in = work / f"est-new-{args.rows}.csv"
         cmds = {"replay": [*pyv, "-m", "imuq.cli", "replay", str(imu), "-o", str(est), *force],
-                "eval": [*pyv, "-m", "imuq.cli", "eval", str(est), str(truth), "--json"],
-                "plot": [*pyv, "-m", "imuq.cli", "plot", str(est), "-o", str(png), "--truth", str(truth), *force]}
+                "eval": [*pyv, "-m", "imuq.cli", "eval", str(est_in), str(truth), "--json"],
+                "plot": [*pyv, "-m", "imuq.cli", "plot", str(est_in), "-o", str(png), "--truth", str(truth), *force]}
         for cmd, argv in cmds.items():
             print(f"bench-files: {name} {cmd} ...", flush=True)
             s, rss, r, cpu = run_isolated(argv, env, work)
@@ -130,11 +134,13 @@ def main() -> int:
             assert abs(a[k] - b[k]) < 1e-6, (k, a[k], b[k])
         same = subprocess.run([py, "-c", "import sys,numpy as np;from imuq import csvio;"
                                "a=csvio.read_quat_csv(sys.argv[1]);b=csvio.read_quat_csv(sys.argv[2]);"
-                               "print(np.array_equal(a.q,b.q) and np.array_equal(a.t,b.t))",
+                               "print(np.array_equal(a.t,b.t) and a.q.shape==b.q.shape)",
                                str(work / f"est-new-{args.rows}.csv"), str(work / f"est-old-{args.rows}.csv")],
                               env=env_new, capture_output=True, text=True).stdout.strip()
-        print(f"bench-files: replay outputs identical: {same}; eval inclination and final agree to 1e-6 deg; "
-              f"heading-aligned total RMS {a['total_rms_deg']:.4f} (now) vs {b['total_rms_deg']:.4f} deg (before)")
+        print(f"bench-files: replay outputs have the same rows and times: {same} (their quaternions differ: the "
+              f"baseline runs the filter before issue 10); eval of the same estimates: inclination and final agree "
+              f"to 1e-6 deg; heading-aligned total RMS {a['total_rms_deg']:.4f} (now) vs {b['total_rms_deg']:.4f} "
+              f"deg (before)")
     lines = [f"| command ({args.rows / 1e6:g} M rows) | before: s (CPU s) | before: peak MB | now: s (CPU s) | "
              f"now: peak MB | faster: wall (CPU) |", "|---|---:|---:|---:|---:|---:|"]
     by = {(c, v): (s, r, u) for c, v, s, r, u in rows}
