@@ -13,14 +13,7 @@
 
 #include "imuq/imuq.h"
 
-static uint32_t rs;
-static uint32_t rnd(void)
-{
-    rs ^= rs << 13;
-    rs ^= rs >> 17;
-    rs ^= rs << 5;
-    return rs;
-}
+#include "test_rng.h" /* rng_state is set by each test */
 static int32_t rr(int32_t lo, int32_t hi) { return (int32_t)((uint32_t)lo + rnd() % ((uint32_t)hi - (uint32_t)lo + 1u)); }
 static int32_t any32(void) { return (int32_t)(rnd() >> (rnd() % 32u)) * ((rnd() & 1u) ? 1 : -1); }
 
@@ -113,7 +106,7 @@ static void test_random_runs_q16(void **st)
 {
     int k, i;
     (void)st;
-    rs = 2463534242u;
+    rng_state = 2463534242u;
     for (k = 0; k < 200; k++) {
         imuq_ahrs_settings_t s;
         imuq_ahrs_q16_t f;
@@ -167,7 +160,7 @@ static void test_random_runs_f32(void **st)
 {
     int k, i;
     (void)st;
-    rs = 88172645u;
+    rng_state = 88172645u;
     for (k = 0; k < 200; k++) {
         imuq_ahrs_settings_t s;
         imuq_ahrs_f32_t f;

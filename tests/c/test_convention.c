@@ -13,16 +13,9 @@
 #include "imuq/q16.h"
 #include "imuq/quat_q16.h"
 
-static uint32_t rng_state = 0x2468ace1u;
-static uint32_t rnd(void)
-{
-    uint32_t x = rng_state;
-    x ^= x << 13;
-    x ^= x >> 17;
-    x ^= x << 5;
-    rng_state = x;
-    return x;
-}
+#define TEST_RNG_SEED 0x2468ace1u
+#include "test_rng.h"
+
 static int32_t rnd_i32(void) { return (int32_t)(rnd() & 0x7fffffffu) - (int32_t)(rnd() & 1u) * 0x7fffffff; }
 
 static void test_identity_images(void **state)

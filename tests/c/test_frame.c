@@ -12,17 +12,8 @@
 
 #include "imuq/frame.h"
 
-/* xorshift32, fixed seeds: every run tests the same cases. */
-static uint32_t rng_state = 0x12345678u;
-static uint32_t rnd(void)
-{
-    uint32_t x = rng_state;
-    x ^= x << 13;
-    x ^= x >> 17;
-    x ^= x << 5;
-    rng_state = x;
-    return x;
-}
+#define TEST_RNG_SEED 0x12345678u
+#include "test_rng.h"
 static uint32_t rnd_below(uint32_t n)
 {
     return n == 0u ? 0u : rnd() % n;
