@@ -14,7 +14,10 @@
 #include "imuq/imuq.h"
 
 #include "test_rng.h" /* rng_state is set by each test */
-static int32_t rr(int32_t lo, int32_t hi) { return (int32_t)((uint32_t)lo + rnd() % ((uint32_t)hi - (uint32_t)lo + 1u)); }
+static int32_t rr(int32_t lo, int32_t hi)
+{
+    return (int32_t)((uint32_t)lo + rnd() % ((uint32_t)hi - (uint32_t)lo + 1u));
+}
 static int32_t any32(void) { return (int32_t)(rnd() >> (rnd() % 32u)) * ((rnd() & 1u) ? 1 : -1); }
 
 static void random_settings(imuq_ahrs_settings_t *s, int k)
@@ -75,7 +78,11 @@ static uint32_t random_dt(void)
            : r < 60u ? 5000u + rnd() % 200000u : 1u + rnd() % 20u;
 }
 
-static double clampd(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+/* v rounded toward zero into int32, saturating */
+static int32_t sat_i32(double v)
+{
+    return (int32_t)(v < -2147483648.0 ? -2147483648.0 : (v > 2147483647.0 ? 2147483647.0 : v));
+}
 
 static void check_q16(const imuq_ahrs_q16_t *f)
 {
@@ -126,18 +133,19 @@ static void test_random_runs_q16(void **st)
             if (mode == 5 && (rnd() & 1u)) { /* the raw path with any counts, the range ends included */
                 int16_t c[6];
                 int j;
-                for (j = 0; j < 6; j++) c[j] = (int16_t)(rnd() % 5u == 0 ? ((rnd() & 1u) ? 32767 : -32768) : rr(-3000, 3000));
+                for (j = 0; j < 6; j++)
+                    c[j] = (int16_t)(rnd() % 5u == 0 ? ((rnd() & 1u) ? 32767 : -32768) : rr(-3000, 3000));
                 (void)imuq_ahrs_update_raw_q16(&f, imuq_raw_from_counts(c), random_dt());
             } else {
                 imuq_rate25_t r;
                 imuq_vec3_q16_t v;
-                r.x = (int32_t)clampd(g[0] * IMUQ_RATE25_ONE, -2147483648.0, 2147483647.0);
-                r.y = (int32_t)clampd(g[1] * IMUQ_RATE25_ONE, -2147483648.0, 2147483647.0);
-                r.z = (int32_t)clampd(g[2] * IMUQ_RATE25_ONE, -2147483648.0, 2147483647.0);
+                r.x = sat_i32(g[0] * IMUQ_RATE25_ONE);
+                r.y = sat_i32(g[1] * IMUQ_RATE25_ONE);
+                r.z = sat_i32(g[2] * IMUQ_RATE25_ONE);
                 if (mode == 5) { r.x = any32(); r.y = any32(); r.z = any32(); }
-                v.x = (int32_t)clampd(a[0] * 65536.0, -2147483648.0, 2147483647.0);
-                v.y = (int32_t)clampd(a[1] * 65536.0, -2147483648.0, 2147483647.0);
-                v.z = (int32_t)clampd(a[2] * 65536.0, -2147483648.0, 2147483647.0);
+                v.x = sat_i32(a[0] * 65536.0);
+                v.y = sat_i32(a[1] * 65536.0);
+                v.z = sat_i32(a[2] * 65536.0);
                 (void)imuq_ahrs_update_q16(&f, r, v, random_dt());
             }
             check_q16(&f);
