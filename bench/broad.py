@@ -10,6 +10,13 @@ movement = 1 and a finite truth). Peers, as the data README measured them:
   trigger 5 s, gyro through its run-time bias estimator (bench/competitors.run_fusion, ENU);
 - Madgwick (`ahrs`, 0.4.x): ahrs.filters.Madgwick(gyr, acc, frequency), default gain.
 
+Start recipes (--start), for a filter that must hold without a rest to learn from (a device that boots while it
+moves): `recorded` (the file as it is: every trial begins with >= 20 s at rest), `crop` (the initial rest cut
+away: the run starts at the first movement sample), `splice` (every rest cut out: only the movement samples,
+re-timed at the recorded 3.5 ms, so the run never pauses). Every recipe is scored on the movement samples from
+5 s after the run's first sample (the as-recorded figures are unchanged by that: their first 20 s are rest).
+Decimation (--decimate K) comes after the recipe.
+
 Prints the table and writes it as markdown (--out). Nothing is hard-coded: the figures are what the filters
 compute on these files."""
 from __future__ import annotations
@@ -31,6 +38,10 @@ from imuq import csvio  # noqa: E402
 from imuq.eval import Truth, broad_score, read_truth  # noqa: E402
 
 DATA = ROOT / "bench" / "data" / "broad"
+# all fourteen development trials (the nine above and five magnetically disturbed ones), beside the checkout
+SHARED_DATA = ROOT.parent / "shared" / "data" / "broad-dev"
+STARTS = ("recorded", "crop", "splice")
+SCORE_AFTER_US = 5_000_000  # every recipe is scored from 5 s after its first sample
 GYRO_RANGE_DPS, ACCEL_RANGE_G = 2000, 16
 
 
@@ -41,6 +52,7 @@ class Trial:
     gyro: np.ndarray    # (N, 3) rad/s
     accel: np.ndarray   # (N, 3) m/s^2
     truth: Truth
+    movement: Optional[np.ndarray] = None  # (N,) bool: the truth file's movement column (None: not given)
 
     @property
     def dt_us(self) -> np.ndarray:
@@ -67,7 +79,40 @@ def load(name: str, data: Path = DATA) -> Trial:
     if len(truth) != len(imu) or not np.allclose(truth.t, imu.t, atol=1e-6):
         raise ValueError(f"{name}: truth and IMU samples do not match one for one")
     t_us = np.round(imu.t * 1e6).astype(np.int64)
-    return Trial(name, t_us, imu.gyro, imu.accel, truth)
+    cols, _ = csvio.read_columns(data / f"{name}.truth.csv.gz", ("t",), exact=False, optional=("movement",))
+    mv = cols.get("movement")
+    movement = None if mv is None else np.asarray(mv) == 1
+    return Trial(name, t_us, imu.gyro, imu.accel, truth, movement)
+
+
+def _take(tr: Trial, idx: np.ndarray, t_us: Optional[np.ndarray] = None) -> Trial:
+    """The samples idx of a trial (re-timed to t_us when given)."""
+    truth = Truth(tr.truth.t[idx], tr.truth.q[idx], tr.truth.scored[idx], tr.truth.has_movement)
+    mv = None if tr.movement is None else tr.movement[idx]
+    return Trial(tr.name, tr.t_us[idx] if t_us is None else t_us, tr.gyro[idx], tr.accel[idx], truth, mv)
+
+
+def start_recipe(tr: Trial, start: str) -> Trial:
+    """The trial as the recipe starts it: `recorded` as it is, `crop` from the first movement sample on, `splice`
+    the movement samples only, re-timed at the recorded sample period (no rest anywhere)."""
+    if start == "recorded":
+        return tr
+    if tr.movement is None or not tr.movement.any():
+        raise ValueError(f"{tr.name}: the truth has no movement column: --start {start} needs one")
+    if start == "crop":
+        return _take(tr, np.arange(int(np.argmax(tr.movement)), len(tr)))
+    if start == "splice":
+        idx = np.flatnonzero(tr.movement)
+        period = int(np.median(np.diff(tr.t_us)))
+        return _take(tr, idx, tr.t_us[idx[0]] + period * np.arange(len(idx), dtype=np.int64))
+    raise ValueError(f"unknown start recipe {start!r} (known: {', '.join(STARTS)})")
+
+
+def score_from(tr: Trial, after_us: int = SCORE_AFTER_US) -> Trial:
+    """Scored only from after_us after the run's first sample (the filter's first seconds are its start-up)."""
+    scored = tr.truth.scored & (tr.t_us >= tr.t_us[0] + after_us)
+    return Trial(tr.name, tr.t_us, tr.gyro, tr.accel,
+                 Truth(tr.truth.t, tr.truth.q, scored, tr.truth.has_movement), tr.movement)
 
 
 # ---- filters: each returns (N, 4) body -> earth (z up) quaternions w, x, y, z -------------------------------
@@ -130,22 +175,24 @@ def decimate(tr: Trial, k: int) -> Trial:
     n = len(tr) // k * k
     last = np.arange(k - 1, n, k)
     truth = Truth(tr.truth.t[last], tr.truth.q[last], tr.truth.scored[last], tr.truth.has_movement)
+    mv = None if tr.movement is None else tr.movement[last]
     return Trial(tr.name, tr.t_us[last], tr.gyro[:n].reshape(-1, k, 3).mean(axis=1),
-                 tr.accel[:n].reshape(-1, k, 3).mean(axis=1), truth)
+                 tr.accel[:n].reshape(-1, k, 3).mean(axis=1), truth, mv)
 
 
 def run(filters: Sequence[str], trials: Sequence[str], data: Path = DATA,
         progress: Optional[Callable[[str], None]] = None, k: int = 1,
-        gyro_bias: Optional[np.ndarray] = None) -> Dict[str, Dict[str, Tuple[float, float]]]:
-    """{filter: {trial: (inclination RMS, total RMS)}} in degrees (every trial decimated by k, a constant gyro bias
-    in rad/s added: an uncalibrated sensor)."""
+        gyro_bias: Optional[np.ndarray] = None, start: str = "recorded") -> Dict[str, Dict[str, Tuple[float, float]]]:
+    """{filter: {trial: (inclination RMS, total RMS)}} in degrees (every trial started by the recipe `start`, then
+    decimated by k, a constant gyro bias in rad/s added: an uncalibrated sensor; scored from 5 s on)."""
     res: Dict[str, Dict[str, Tuple[float, float]]] = {f: {} for f in filters}
     for name in trials:
-        tr = load(name, data)
+        tr = start_recipe(load(name, data), start)
         if k > 1:
             tr = decimate(tr, k)
         if gyro_bias is not None:
-            tr = Trial(tr.name, tr.t_us, tr.gyro + gyro_bias, tr.accel, tr.truth)
+            tr = Trial(tr.name, tr.t_us, tr.gyro + gyro_bias, tr.accel, tr.truth, tr.movement)
+        tr = score_from(tr)
         for f in filters:
             t0 = time.perf_counter()
             res[f][name] = score(tr, FILTERS[f][1](tr))
@@ -168,6 +215,16 @@ def table(res: Dict[str, Dict[str, Tuple[float, float]]], trials: Sequence[str])
     worst = {f: max(trials, key=lambda n: res[f][n][0]) for f in filters}
     rows.append("| worst inclination | " + " | ".join(f"{worst[f][:2]}: {res[f][worst[f]][0]:.2f}" for f in filters)
                 + " |")
+    if "vqf" in res:  # beside VQF on the same samples: on how many trials it is better, the largest excess
+        cells = []
+        for f in filters:
+            if f == "vqf":
+                cells.append("—")
+                continue
+            better = sum(res["vqf"][n][0] < res[f][n][0] for n in trials)
+            ex = max(trials, key=lambda n: res[f][n][0] - res["vqf"][n][0])
+            cells.append(f"{better} of {len(trials)}; {ex[:2]}: {res[f][ex][0] - res['vqf'][ex][0]:+.2f}")
+        rows.append("| VQF better on; largest excess over VQF | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
@@ -179,6 +236,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--out", type=Path, help="write the markdown table here")
     ap.add_argument("--decimate", type=int, default=1, metavar="K",
                     help="run at 1/K of the recorded rate (means of K samples; default 1: as recorded)")
+    ap.add_argument("--start", choices=STARTS, default="recorded",
+                    help="recorded (as is), crop (from the first movement sample), splice (movement samples only)")
+    ap.add_argument("--all14", action="store_true",
+                    help="the fourteen trials of ../shared/data/broad-dev (beside the checkout) instead of --data")
     ap.add_argument("--gyro-bias-dps", default="", metavar="X,Y,Z",
                     help="add this constant gyro bias (deg/s, body axes) to every trial: an uncalibrated sensor")
     a = ap.parse_args(argv)
@@ -196,6 +257,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     bad = [f for f in filters if f not in FILTERS]
     if bad:
         ap.error(f"unknown filter(s) {', '.join(bad)} (known: {', '.join(FILTERS)})")
+    if a.all14:
+        if not SHARED_DATA.is_dir():
+            ap.error(f"--all14: no {SHARED_DATA.relative_to(ROOT.parent)} beside the checkout")
+        a.data = SHARED_DATA
     names = trial_names(a.data)
     if a.trials:
         pre = a.trials.split(",")
@@ -203,14 +268,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not names:
         ap.error(f"no trials in {a.data}")
     t0 = time.perf_counter()
-    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True), k=a.decimate, gyro_bias=bias)
+    res = run(filters, names, a.data, progress=lambda s: print(s, flush=True), k=a.decimate, gyro_bias=bias,
+              start=a.start)
     md = table(res, names)
-    rate = "" if a.decimate == 1 else (f", decimated to {load(names[0], a.data).rate_hz / a.decimate:.1f} Hz "
+    rate = {"recorded": ", as recorded", "crop": ", cropped (starting at the first movement sample)",
+            "splice": ", spliced (movement samples only, re-timed)"}[a.start]
+    rate += "" if a.decimate == 1 else (f", decimated to {load(names[0], a.data).rate_hz / a.decimate:.1f} Hz "
                                        f"(means of {a.decimate} samples)")
     if bias is not None:
         rate += f", gyro bias ({a.gyro_bias_dps}) deg/s added"
     text = (f"BROAD dev trials ({len(names)}){rate}, inclination RMS / total RMS after removing the mean heading "
-            f"offset (deg), one parameter set for all trials; {time.perf_counter() - t0:.0f} s\n\n{md}\n")
+            f"offset (deg), scored from 5 s after the start, one parameter set for all trials; {time.perf_counter() - t0:.0f} s\n\n{md}\n")
     print()
     print(text)
     if a.out:
