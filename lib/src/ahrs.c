@@ -69,6 +69,7 @@ void imuq_ahrs_core_reset(imuq_ahrs_core_t *c, const imuq_ahrs_settings_t *s)
     c->cal_n = 0;
     c->rest_seed = 0;
     c->avg_n = 0;
+    c->lin_n = 0;
     n = s->tau_rest_us / s->inclination_period_us;
     c->avg_blocks = (uint16_t)(n < 1u ? 1u : (n > 65535u ? 65535u : n));
 }
@@ -90,6 +91,7 @@ uint32_t imuq_ahrs_core_initialised(imuq_ahrs_core_t *c, uint32_t fl)
     c->sub_time = 0; c->sub_n = c->sub_na = 0; c->sub_flags = 0;
     c->est_time = c->est_n = 0;
     c->avg_n = 0;
+    c->lin_n = 0;
     return fl | IMUQ_AHRS_FLAG_INITIALISED | IMUQ_AHRS_FLAG_STARTUP;
 }
 
@@ -98,6 +100,12 @@ uint32_t imuq_ahrs_core_average(imuq_ahrs_core_t *c)
     if (c->avg_n >= c->avg_blocks) return 0;
     c->avg_n++;
     return c->avg_n;
+}
+
+uint32_t imuq_ahrs_core_lin_n(imuq_ahrs_core_t *c)
+{
+    if (c->lin_n < 65535u) c->lin_n++;
+    return c->lin_n;
 }
 
 uint32_t imuq_ahrs_core_rest(imuq_ahrs_core_t *c, uint32_t fl, int still, uint32_t block_us)

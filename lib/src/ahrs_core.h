@@ -21,6 +21,9 @@ uint32_t imuq_ahrs_core_initialised(imuq_ahrs_core_t *c, uint32_t fl);
  * inclination low-pass to their running mean instead of filtering; returns the number of blocks in that mean
  * including this one, 0 once past. */
 uint32_t imuq_ahrs_core_average(imuq_ahrs_core_t *c);
+/* Linear-acceleration level, once per inclination block: counts the blocks in it (saturating at 65535) and
+ * returns the count including this one: its low-pass is their running mean until that is shorter than tau_acc. */
+uint32_t imuq_ahrs_core_lin_n(imuq_ahrs_core_t *c);
 /* Rest timer, once per inclination block: still over the block (block_us) -> AT_REST once still for
  * rest_time_us in a row. */
 uint32_t imuq_ahrs_core_rest(imuq_ahrs_core_t *c, uint32_t fl, int still, uint32_t block_us);

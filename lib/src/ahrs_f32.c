@@ -73,6 +73,7 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
     f->w_rest = SQRT2F / ((float)s.tau_rest_us * 1e-6f);
     f->w_mot = f->w_acc;
     f->k_rf = 1.0f / (float)s.rest_filter_us;
+    f->k_l = 1.0f / (float)s.tau_acc_us;
     f->rest_g2 = sq((float)s.rest_gyro_mdps * 1e-3f * DEG2RAD);
     f->rest_a2 = sq((float)s.rest_accel_mg * 1e-3f);
     f->sb0 = (float)s.bias_sigma_init_mdps * 1e-3f * DEG2RAD;
@@ -80,6 +81,7 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
     sr = (float)s.bias_sigma_rest_mdps * 1e-3f * DEG2RAD;
     sw = (float)s.bias_walk_mdps * 1e-3f * DEG2RAD;
     f->pb0 = f->sb0 * f->sb0;
+    f->w_l = SQRT2F * sqrtf(f->sb0 / ((float)IMUQ_AHRS_MOTION_TIME_US * 1e-6f));
     f->ps0 = sq((float)s.scale_sigma_init_ppm * 1e-6f);
     f->vb = sw * sw * 0.01f;
     f->vs = sq((float)s.scale_walk_ppm * 1e-6f) * 0.01f;
@@ -99,7 +101,7 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
         f->cal_sum[i] = 0.0f;
     }
     f->rinv = 0.0f;
-    f->ms_g = f->ms_a = 0.0f;
+    f->ms_g = f->ms_a = f->ms_l = 0.0f;
     for (i = 0; i < 6; i++) f->x[i] = 0.0f;
     for (i = 0; i < 12; i++) f->p[i] = 0.0f;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 ? f->pb0 : f->ps0;
@@ -131,7 +133,7 @@ static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a
         f->ra_y[i] = a[i];
     }
     f->rinv = rinv_of(f->lp_y);
-    f->ms_g = f->ms_a = 0.0f;
+    f->ms_g = f->ms_a = f->ms_l = 0.0f;
     sums_reset_sub(f);
     sums_reset_est(f);
 }
@@ -207,6 +209,23 @@ static uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
     return imuq_ahrs_core_rest(&f->core, fl, still, t);
 }
 
+/* Linear-acceleration level (per inclination block, before the low-pass): the squared horizontal part (off z_I)
+ * of the block's inertial-frame accelerometer ai minus the low-pass y, components clamped to 1/2 g, into a
+ * first-order low-pass over tau_acc (the running mean of the blocks so far while that is shorter). */
+static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3])
+{
+    float d2 = 0.0f, dz = 0.0f, k = (float)f->core.sub_time * f->k_l, kn;
+    int i;
+    for (i = 0; i < 3; i++) {
+        float d = clampf(ai[i] - f->lp_y[i], -0.5f, 0.5f);
+        d2 += d * d;
+        dz += d * z[i];
+    }
+    d2 = d2 - dz * dz > 0.0f ? d2 - dz * dz : 0.0f;
+    kn = 1.0f / (float)imuq_ahrs_core_lin_n(&f->core);
+    f->ms_l += (k > kn ? (k > 1.0f ? 1.0f : k) : kn) * (d2 - f->ms_l);
+}
+
 /* Inclination (per inclination block): y = low-pass of the block's mean R_gyr a; the correction turns q_acc's
  * "up" in the quasi-inertial frame, z_I, onto n = y / |y|: q_acc <- q_acc (x) (1, c), c = (d x z_I) / 2 with
  * d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3)), the exact shortest arc
@@ -215,18 +234,22 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     uint32_t t = f->core.sub_time, na = f->core.sub_na;
     float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
-    float k = lp_k(w, t), inv = 1.0f / (float)na, r = f->rinv, n[3], z[3], d[3], c[3], dot;
+    float k = lp_k(w, t), inv = 1.0f / (float)na, r = f->rinv, n[3], z[3], d[3], c[3], ai[3], dot;
     imuq_quat_f32_t q = f->acc, p;
     uint32_t avg = imuq_ahrs_core_average(&f->core);
     int i;
+    z[0] = 2.0f * (q.x * q.z - q.w * q.y);
+    z[1] = 2.0f * (q.y * q.z + q.w * q.x);
+    z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
+    for (i = 0; i < 3; i++) ai[i] = f->ai_sum[i] * inv;
+    lin_level(f, ai, z);
     for (i = 0; i < 3; i++) {
-        float ai = f->ai_sum[i] * inv;
         if (avg) { /* start-up: the running mean */
-            f->lp_y[i] += (ai - f->lp_y[i]) / (float)avg;
+            f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
             f->lp_v[i] = f->lp_c[i] = 0.0f;
             continue;
         }
-        f->lp_v[i] += k * (ai - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
+        f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
         f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
     }
     if (r == 0.0f) { /* |y| < 1/2 g: exactly */
@@ -235,9 +258,6 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl)
         r = 1.0f / sqrtf(n2);
     }
     for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
-    z[0] = 2.0f * (q.x * q.z - q.w * q.y);
-    z[1] = 2.0f * (q.y * q.z + q.w * q.x);
-    z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
     dot = n[0] * z[0] + n[1] * z[1] + n[2] * z[2];
     for (i = 0; i < 3; i++) d[i] = n[i] - dot * z[i];
     c[0] = 0.5f * (d[1] * z[2] - d[2] * z[1]);
@@ -338,14 +358,15 @@ static void phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
     sums_reset_est(f);
 }
 
-/* Time constant (per estimator block, after the estimator): in motion the inclination low-pass is as long as
- * the bias uncertainty allows, tau = tau_acc sigma_motion / sigma_h between tau_rest and tau_acc, sigma_h^2 the
- * mean variance of the bias's two horizontal (earth) components (the vertical one does not tilt): the drift over
- * one time constant stays sigma_motion tau_acc while the bias is still being learnt (start-up in motion). */
+/* Time constant (per estimator block, after the estimator): in motion the inclination low-pass balances the
+ * bias's drift over it, sigma_h tau, against the linear acceleration it lets through, sigma_L T_m / tau:
+ * tau = sqrt(T_m sigma_L / sigma_h), i.e. w = sqrt2 / tau = w_l (x / sigma_b0^2)^(1/4) with x = sigma_h^2 / ms_l
+ * (at most 2^32), between w_acc and w_rest (no level yet: w_rest); sigma_h^2 the mean variance of the bias's two
+ * horizontal (earth) components (the vertical one does not tilt). */
 static void phase_adapt(imuq_ahrs_f32_t *f)
 {
     imuq_quat_f32_t q = imuq_quat_mul_f32(f->acc, f->gyr.q);
-    float z[3], tr = 0.0f, zpz = 0.0f, sh2, w = f->w_acc;
+    float z[3], tr = 0.0f, zpz = 0.0f, sh2, w = f->w_rest;
     int i, j;
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
@@ -355,7 +376,11 @@ static void phase_adapt(imuq_ahrs_f32_t *f)
         for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
     }
     sh2 = 0.5f * (tr - zpz);
-    if (sh2 > f->sm2) w = f->w_acc * sqrtf(sh2 / f->sm2);
+    if (f->ms_l > 0.0f) {
+        float x = sh2 > 0.0f ? sh2 / (f->pb0 * f->ms_l) : 0.0f; /* normalised, as ahrs_q16.c */
+        w = f->w_l * sqrtf(sqrtf(x < 4294967296.0f ? x : 4294967296.0f));
+    }
+    if (w < f->w_acc) w = f->w_acc;
     f->w_mot = w < f->w_rest ? w : f->w_rest;
 }
 

@@ -24,9 +24,12 @@ extern "C" {
  * - rest: the gyro and the accelerometer stay within rest_gyro_mdps / rest_accel_mg (RMS) of their own
  *   low-pass for rest_time_us (bias-independent: an uncalibrated gyro is still recognised at rest); at rest the
  *   inclination low-pass runs with tau_rest_us;
- * - time constant: in motion the inclination low-pass is as long as the bias uncertainty allows, tau_acc_us x
- *   sigma_motion / sigma_h (the bias's horizontal uncertainty), at least tau_rest_us: short while the bias is
- *   still unknown, tau_acc_us once it is learnt; the first tau_rest_us of it is a running mean (start-up).
+ * - time constant: in motion the inclination low-pass balances the two errors it trades, the bias's drift
+ *   (sigma_h x tau, sigma_h the bias's horizontal uncertainty) and the linear acceleration it lets through
+ *   (sigma_L x T_m / tau, sigma_L the measured RMS of the horizontal inertial-frame accelerometer's deviation from
+ *   the low-pass, T_m = IMUQ_AHRS_MOTION_TIME_US): tau = sqrt(T_m sigma_L / sigma_h) within [tau_rest_us,
+ *   tau_acc_us]: short while the bias is unknown and the motion smooth, long where the body accelerates, whether
+ *   or not the run began at rest; the first tau_rest_us of it is a running mean (start-up).
  * No sample is ever rejected for |a| far from 1 g (an inertial average needs them all: a rejected
  * acceleration phase leaves its deceleration uncancelled); only unusable samples are skipped (zero vector,
  * non-finite, saturated accelerometer). Method and measurements: docs/FILTER.md. */
@@ -45,6 +48,11 @@ extern "C" {
 #define IMUQ_AHRS_FLAG_DT_CLAMPED     0x0200u /**< sample: dt > dt_max_us, integrated over dt_max_us only */
 #define IMUQ_AHRS_FLAG_BAD_INPUT      0x0400u /**< float path: gyro non-finite, or accel non-finite or >= 1e6 g */
 #define IMUQ_AHRS_FLAG_ACCEL_MOVING   0x0800u /**< sample: | |a| - 1 g | > 0.1 g (linear acceleration; used) */
+
+/** The time-constant rule's motion time scale: the correlation time of a moving body's velocity (1 s; a hand, a
+ * vehicle, a drone holding station): linear acceleration leaks through the inclination low-pass as about
+ * sigma_L x (this / tau), the bias as sigma_h x tau, and tau = sqrt(this x sigma_L / sigma_h) balances them. */
+#define IMUQ_AHRS_MOTION_TIME_US 1000000u
 
 /* Calibration results (imuq_ahrs_calibrate_finish_*): > 0 is the number of samples averaged. */
 #define IMUQ_AHRS_CAL_NOT_STARTED (-1) /**< finish without a start (or a second finish): bias unchanged */
@@ -108,6 +116,7 @@ typedef struct {
     uint8_t rest_seed;       /**< 1: the next inclination block re-seeds the rest low-passes (calibrate_start) */
     uint16_t avg_n;          /**< start-up: inclination blocks averaged so far */
     uint16_t avg_blocks;     /**< start-up: inclination blocks to average (tau_rest_us) */
+    uint16_t lin_n;          /**< inclination blocks in the linear-acceleration level so far (saturates) */
 } imuq_ahrs_core_t;
 
 /** The defaults, as a constant initialiser. */

@@ -23,6 +23,8 @@ typedef struct {
     float w_rest;                 /**< ... sqrt2 / tau_rest, rad/s */
     float w_mot;                  /**< ... in motion now (phase_adapt: between w_acc and w_rest) */
     float k_rf;                   /**< rest detection low-pass: 1 / time constant, per us */
+    float k_l;                    /**< linear-acceleration level low-pass: 1 / tau_acc, per us */
+    float w_l;                    /**< sqrt2 sqrt(sigma_b0 / T_m), per second: the time-constant rule's scale */
     float rest_g2;                /**< rest gyro threshold squared, (rad/s)^2 */
     float rest_a2;                /**< rest accelerometer threshold squared, g^2 */
     float sb0;                    /**< initial bias sigma, rad/s */
@@ -49,6 +51,8 @@ typedef struct {
     float ra_y[3];                /**< accelerometer low-pass, g */
     float ms_g;                   /**< mean-square gyro deviation from rg_y */
     float ms_a;                   /**< mean-square accelerometer deviation from ra_y */
+    float ms_l;                   /**< linear-acceleration level: mean square of the horizontal inertial-frame
+                                       accelerometer's deviation from lp_y (components clamped to 1/2 g), g^2 */
     /* bias (rad/s) and scale correction; covariance (block diagonal: two packed 3x3) */
     float x[6];                   /**< estimate: bias x, y, z (rad/s), scale correction x, y, z */
     float p[12];                  /**< covariance: two packed symmetric 3x3 blocks */
