@@ -241,6 +241,7 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->w_rest = (uint32_t)ratio((uint32_t)SQRT2_Q16, 24, s.tau_rest_us);
     f->w_mot = f->w_acc;
     f->k_rf = (uint32_t)ratio(1u, 40, s.rest_filter_us);
+    f->k_l40 = (uint32_t)ratio(1u, 40, s.tau_acc_us);
     gq = mdps_to_q16(s.rest_gyro_mdps);
     f->rest_g2 = gq >= 65536u ? UINT32_MAX : gq * gq;
     gq = (s.rest_accel_mg * 65536u + 500u) / 1000u;
@@ -248,6 +249,8 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->sb25 = mdps_to_rate25(s.bias_sigma_init_mdps);
     f->ss30 = ratio(s.scale_sigma_init_ppm, 30, 1000000u);
     f->inv_sb = ratio(1u, 40, (uint32_t)f->sb25); /* 2^40 / sb25: rate25 -> normalised Q20 */
+    /* sqrt2 sqrt(sigma_b0 / 1 s) 2^40 / 10^6 = sqrt(sb25 2^56) / 10^6 (sb25 < 2^23), rounded */
+    f->w_l40 = (uint32_t)((fx_isqrt64_round((uint64_t)(uint32_t)f->sb25 << 40) * 256u + 500000u) / 1000000u);
     f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, 1u << 20), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
     /* normalised variances: (sigma / sigma_init)^2; process noise per second (walk^2 / 100 s) */
     sb2 = fx_umul64(s.bias_sigma_init_mdps, s.bias_sigma_init_mdps);
@@ -277,7 +280,7 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
         f->cal_sum[i] = 0;
     }
     f->rinv = 0;
-    f->ms_g = f->ms_a = 0;
+    f->ms_g = f->ms_a = f->ms_l = 0;
     for (i = 0; i < 12; i++) f->p[i] = 0;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 || s.scale_sigma_init_ppm ? Q30_ONE : 0;
     for (i = 0; i < 14; i++) f->h_v[i] = f->h_y[i] = 0;
@@ -328,7 +331,7 @@ PHASE void phase_initialise(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
         f->ra_y[i] = a[i];
     }
     f->rinv = rinv_exact(f->lp_y);
-    f->ms_g = f->ms_a = 0;
+    f->ms_g = f->ms_a = f->ms_l = 0;
     sums_reset_sub(f);
     sums_reset_est(f);
 }
@@ -431,6 +434,26 @@ PHASE uint32_t phase_rest(imuq_ahrs_q16_t *f, uint32_t fl)
     return imuq_ahrs_core_rest(&f->core, fl, still, t);
 }
 
+/* Linear-acceleration level (per inclination block, before the low-pass), as ahrs_f32.c: d = ai - y in g Q15,
+ * components clamped to 1/2 g, its squared horizontal part |d|^2 - (d.z_I)^2 (Q30; 16x16 products, the sums
+ * below 2^31 by Cauchy-Schwarz) into the first-order low-pass of factor max(t / tau_acc, 1/n) (Q32). */
+BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3])
+{
+    int32_t d, dz = 0, kn, k31 = lp_k31(f->k_l40, f->core.sub_time, INT32_MAX);
+    uint32_t d2 = 0, z2;
+    int i;
+    for (i = 0; i < 3; i++) {
+        d = clamp32(rnd32(sat_sub(ai[i], f->lp_y[i]), 10), -16384, 16384); /* Q25 -> Q15 */
+        d2 += (uint32_t)(d * d);
+        dz += d * z[i];
+    }
+    dz = rnd32(dz, 15);
+    z2 = (uint32_t)(dz * dz);
+    d2 = d2 > z2 ? d2 - z2 : 0u;
+    kn = INT32_MAX / (int32_t)imuq_ahrs_core_lin_n(&f->core);
+    f->ms_l = ms_step(f->ms_l, d2 << 2, fac_make(k31 > kn ? k31 : kn, 31));
+}
+
 /* Inclination (per inclination block): y = low-pass of the block's mean R_gyr a; the correction turns q_acc's
  * "up" in the quasi-inertial frame, z_I (row 3 of R_acc), onto n = y / |y|: q_acc <- q_acc (x) (1, c),
  * c = (d x z_I) / 2 with d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3);
@@ -441,17 +464,22 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
     uint32_t t = f->core.sub_time, na = f->core.sub_na;
     int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
     fac_t k = factor(f, t, slow ? 2 : 0), kd = factor(f, t, slow ? 3 : 1);
-    int32_t n[3], z[3], d[3], c[3], dot, *q = f->acc;
+    int32_t n[3], z[3], d[3], c[3], ai[3], dot, *q = f->acc;
     int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
     uint32_t avg = imuq_ahrs_core_average(&f->core);
     int i;
+    /* z_I = R_acc^T e_z (Q15) */
+    z[0] = rnd32(x * zz - w * y, 14);
+    z[1] = rnd32(y * zz + w * x, 14);
+    z[2] = rnd32(Q30_ONE - x * x - y * y - x * x - y * y, 15);
+    for (i = 0; i < 3; i++) ai[i] = sat32((int64_t)mean32(f->ai_sum[i], na) * 32); /* Q20 -> Q25 */
+    lin_level(f, ai, z);
     for (i = 0; i < 3; i++) {
-        int32_t ai = sat32((int64_t)mean32(f->ai_sum[i], na) * 32); /* Q20 -> Q25 */
         if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
-            f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai, f->lp_y[i]), avg));
+            f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai[i], f->lp_y[i]), avg));
             f->lp_v[i] = 0;
         } else {
-            svf(&f->lp_v[i], &f->lp_y[i], ai, k, kd);
+            svf(&f->lp_v[i], &f->lp_y[i], ai[i], k, kd);
         }
     }
     if (f->rinv != 0) {
@@ -464,10 +492,6 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         if (m <= (1u << 20)) return; /* |y| <= 1/32 g: no direction */
         for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
-    /* z_I = R_acc^T e_z (Q15) */
-    z[0] = rnd32(x * zz - w * y, 14);
-    z[1] = rnd32(y * zz + w * x, 14);
-    z[2] = rnd32(Q30_ONE - x * x - y * y - x * x - y * y, 15);
     /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out) */
     dot = sat_add(sat_add(mul_q15(n[0], z[0]), mul_q15(n[1], z[1])), mul_q15(n[2], z[2]));
     for (i = 0; i < 3; i++) d[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
@@ -662,9 +686,10 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
     sums_reset_est(f);
 }
 
-/* Time constant (per estimator block, after the estimator), as ahrs_f32.c: w = w_acc sigma_h / sigma_motion
- * between w_acc and w_rest; sigma_h^2 = (trace P - z' P z) / 2 with z the body's "up" (row z of R_acc R_gyr, Q15),
- * normalised Q30 like P; one 64/32 division and one integer square root when sigma_h > sigma_motion. */
+/* Time constant (per estimator block, after the estimator), as ahrs_f32.c: w = w_l x^(1/4) between w_acc and
+ * w_rest, x = sigma_h^2 / ms_l normalised (sigma_h^2 = (trace P - z' P z) / 2 with z the body's "up", row z of
+ * R_acc R_gyr, Q15; normalised Q30 like P): x in Q28 by one 64/32 division (at most 2^32 - 2^-28), its fourth
+ * root in Q16 by two integer square roots (floor), w rounded to nearest; no level yet (ms_l = 0): w_rest. */
 PHASE void phase_adapt(imuq_ahrs_q16_t *f)
 {
     const int32_t *a = f->acc, *b = f->gyr.q;
@@ -672,7 +697,7 @@ PHASE void phase_adapt(imuq_ahrs_q16_t *f)
     int32_t bw = rnd32(b[0], 15), bx = rnd32(b[1], 15), by = rnd32(b[2], 15), bz = rnd32(b[3], 15);
     int64_t tr = 0, zpz = 0, sh;
     int32_t q[4], r[9];
-    uint32_t w = f->w_acc;
+    uint32_t w = f->w_rest;
     int i, j;
     /* q_acc (x) q_gyr in Q30: 16x16 products; both near unit length (renormalised to 2^-16), so every partial
      * sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
@@ -688,14 +713,15 @@ PHASE void phase_adapt(imuq_ahrs_q16_t *f)
         zpz += smul(rnd64s(pz, 15), r[6 + i]);                /* Q45 */
     }
     sh = (tr - rnd64(zpz, 15)) / 2; /* Q30, <= 3/2 */
-    if (sh > f->sm30 && f->sm30 > 0) {
-        uint64_t r2 = ((uint64_t)sh << 32) / (uint32_t)f->sm30; /* (sigma_h / sigma_motion)^2, Q32; < 2^63 */
-        unsigned e = 0;
-        uint64_t wm;
-        while (r2 > 0xFFFFFFFFu) { r2 >>= 2; e++; } /* sqrt(r 2^-2e) 2^e: 16 significant bits at least */
-        wm = fx_umul64(f->w_acc, fx_isqrt32((uint32_t)r2)) >> (16 - e);
+    if (f->ms_l > 0) {
+        /* (sh 2^-30) / (ms_l 2^-32) in Q28 = sh 2^30 / ms_l (sh < 2^31: no overflow), at most 2^60 - 1 */
+        uint64_t x = sh > 0 ? ((uint64_t)sh << 30) / f->ms_l : 0u, u, wm;
+        if (x > ((uint64_t)1 << 60) - 1u) x = ((uint64_t)1 << 60) - 1u;
+        u = fx_isqrt64(fx_isqrt64(x << 4) << 16); /* sqrt(x) in Q16 (< 2^32), then its root: x^(1/4) Q16 */
+        wm = (fx_umul64(f->w_l40, (uint32_t)u) + 32768u) >> 16;
         w = wm > f->w_rest ? f->w_rest : (uint32_t)wm;
     }
+    if (w < f->w_acc) w = f->w_acc;
     f->w_mot = w < f->w_rest ? w : f->w_rest;
 }
 

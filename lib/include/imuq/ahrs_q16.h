@@ -23,6 +23,8 @@ typedef struct {
     uint32_t w_rest;              /**< sqrt2 / tau_rest per us, Q40 */
     uint32_t w_mot;               /**< ... in motion now (phase_adapt: between w_acc and w_rest) */
     uint32_t k_rf;                /**< 1 / rest_filter_us per us, Q40 */
+    uint32_t k_l40;               /**< 1 / tau_acc per us, Q40: the linear-acceleration level's low-pass */
+    uint32_t w_l40;               /**< sqrt2 sqrt(sigma_b0 / T_m) per us, Q40: the time-constant rule's scale */
     uint32_t rest_g2;             /**< rest gyro threshold squared, (rad/s)^2 Q32 */
     uint32_t rest_a2;             /**< rest accelerometer threshold squared, g^2 Q32 */
     int32_t sb25;                 /**< bias_sigma_init (rate25): the bias unit of the Kalman */
@@ -49,6 +51,8 @@ typedef struct {
     int32_t ra_y[3];              /**< accel low-pass, g Q16 */
     uint32_t ms_g;                /**< mean-square gyro deviation, Q32 */
     uint32_t ms_a;                /**< mean-square accelerometer deviation, Q32 */
+    uint32_t ms_l;                /**< linear-acceleration level: mean square of the horizontal inertial-frame
+                                       accelerometer's deviation from lp_y (components clamped to 1/2 g), g^2 Q32 */
     /* estimates and covariance (normalised by sb25 / ss30; block diagonal: two packed 3x3, Q30) */
     int32_t b25[3];               /**< bias estimate, rate25 */
     int32_t k30[3];               /**< scale correction estimate, Q30 */
