@@ -17,6 +17,16 @@ bench-broad: $(BUILD)/libimuq.so $(BENCH_PY_STAMP)
 	$(VPY) bench/broad.py --out $(BUILD)/bench/broad.md
 	$(VPY) bench/broad.py --decimate 3 --filters q16,f32,vqf --out $(BUILD)/bench/broad-95hz.md
 	$(VPY) bench/broad.py --gyro-bias-dps 3,-2,1.5 --filters q16,f32,vqf --out $(BUILD)/bench/broad-bias3.md
+	$(VPY) bench/broad.py --decimate 7 --filters q16,f32,vqf --out $(BUILD)/bench/broad-41hz.md
+	@# started in motion (issue 18): the initial rest cut away, every rest cut out; at 285.7 and 40.8 Hz
+	$(VPY) bench/broad.py --start crop --filters q16,f32,vqf --out $(BUILD)/bench/broad-crop.md
+	$(VPY) bench/broad.py --start crop --decimate 7 --filters q16,f32,vqf --out $(BUILD)/bench/broad-crop-41hz.md
+	$(VPY) bench/broad.py --start splice --filters q16,f32,vqf --out $(BUILD)/bench/broad-splice.md
+	$(VPY) bench/broad.py --start splice --decimate 7 --filters q16,f32,vqf --out $(BUILD)/bench/broad-splice-41hz.md
+	@# all fourteen trials (../shared/data/broad-dev beside the checkout), cropped
+	@if [ -d ../shared/data/broad-dev ]; then \
+	  $(VPY) bench/broad.py --all14 --start crop --filters q16,f32,vqf --out $(BUILD)/bench/broad14-crop.md; \
+	else echo "bench-broad: no ../shared/data/broad-dev beside the checkout: the fourteen-trial table skipped"; fi
 BENCH_TARGETS += bench-broad
 
 # host driver for callgrind: the library as the host links it (build/libimuq.a, -O2)
