@@ -6,7 +6,10 @@
 
 /* Flags that persist from sample to sample; the others describe one sample. */
 #define IMUQ_AHRS_STATE_FLAGS (IMUQ_AHRS_FLAG_INITIALISED | IMUQ_AHRS_FLAG_STARTUP | IMUQ_AHRS_FLAG_RECOVERING | \
-                               IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_CALIBRATING)
+                               IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_CALIBRATING | IMUQ_AHRS_FLAG_BIAS_LIMIT)
+/* BIAS_LIMIT set (at_limit != 0: a bias component at its clamp after an estimator block) or cleared. */
+#define IMUQ_AHRS_BIAS_LIMIT(fl, at_limit) \
+    (((fl) & ~IMUQ_AHRS_FLAG_BIAS_LIMIT) | ((at_limit) ? IMUQ_AHRS_FLAG_BIAS_LIMIT : 0u))
 
 /* Clamp every setting into its documented range (the ranges keep all derived arithmetic free of overflow). */
 void imuq_ahrs_settings_clamp(imuq_ahrs_settings_t *s);

@@ -304,8 +304,8 @@ static void kalman_scalar(imuq_ahrs_f32_t *f, const float h[6], float e, float w
 /* Estimator (per estimator block): regressor rows H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body ->
  * earth) as R_acc times the block's sums (R_acc moves by the small turns only), low-passed like the
  * accelerometer; the measurement is the block's mean correction rate (rows x, y of R_acc phi / T) in motion,
- * the low-passed gyro at rest. */
-static void phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
+ * the low-passed gyro at rest. Returns 1 when a bias component is held at its limit (BIAS_LIMIT). */
+static int phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     float t = (float)f->core.est_time * 1e-6f, inv = 1.0f / t, hn = 1.0f / (float)f->core.est_n;
     float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
@@ -356,6 +356,7 @@ static void phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
         }
     }
     sums_reset_est(f);
+    return fabsf(f->x[0]) >= f->bmax || fabsf(f->x[1]) >= f->bmax || fabsf(f->x[2]) >= f->bmax;
 }
 
 /* Time constant (per estimator block, after the estimator): in motion the inclination low-pass balances the
@@ -422,7 +423,7 @@ static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], i
         bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
         if (f->core.sub_na > 0) phase_inclination(f, bfl);
         if (end & IMUQ_AHRS_END_EST) {
-            phase_estimator(f, bfl);
+            fl = IMUQ_AHRS_BIAS_LIMIT(fl, phase_estimator(f, bfl));
             phase_adapt(f);
             imuq_ahrs_core_est_done(&f->core);
         }

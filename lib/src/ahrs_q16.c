@@ -594,8 +594,8 @@ static int32_t times_t(int32_t v30, uint32_t t_us)
 /* Estimator (per estimator block): regressor rows H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body ->
  * earth) as R_acc times the block's sums (R_acc moves by the small turns only), low-passed like the
  * accelerometer; the measurement is the block's mean correction rate (rows x, y of R_acc phi / T) in motion,
- * the low-passed gyro at rest. */
-PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
+ * the low-passed gyro at rest. Returns 1 when a bias component is held at its limit (BIAS_LIMIT). */
+PHASE int phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
 {
     uint32_t t_us = f->core.est_time, n = f->core.est_n;
     int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
@@ -684,6 +684,8 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
         }
     }
     sums_reset_est(f);
+    for (i = 0; i < 3; i++) if (f->b25[i] >= f->bmax25 || f->b25[i] <= -f->bmax25) return 1;
+    return 0;
 }
 
 /* Time constant (per estimator block, after the estimator), as ahrs_f32.c: w = w_l x^(1/4) between w_acc and
@@ -764,7 +766,7 @@ static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3
         bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
         if (f->core.sub_na > 0) phase_inclination(f, bfl);
         if (end & IMUQ_AHRS_END_EST) {
-            phase_estimator(f, bfl);
+            fl = IMUQ_AHRS_BIAS_LIMIT(fl, phase_estimator(f, bfl));
             phase_adapt(f);
             imuq_ahrs_core_est_done(&f->core);
         }

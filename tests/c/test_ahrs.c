@@ -232,6 +232,37 @@ static void test_rest_learns_an_uncalibrated_bias(void **st)
     }
 }
 
+/* issue 23, row 15: a gyro bias beyond bias_max (40 deg/s against the default 30) cannot be corrected; the
+ * estimate is held at the limit and BIAS_LIMIT says so (it failed before: AT_REST alone, all seemingly well);
+ * 20 deg/s, within the limit, is learnt and not flagged; the flag clears once the bias is back within it */
+static void test_bias_beyond_the_limit_is_flagged(void **st)
+{
+    int k;
+    (void)st;
+    for (k = 0; k < 2; k++) {
+        twin_t t;
+        qd_t q = qd_axis(1, 0, 0, 10 * D2R);
+        double big[3] = {40 * D2R, 0, 0}, ok[3] = {20 * D2R, -5 * D2R, 0}, e[3];
+        uint32_t fl;
+        twin_init(&t, k, NULL);
+        hold(&t, q, big, 1.0, 1, 0);
+        fl = hold(&t, q, big, 1.0, 20000, 1000); /* 20 s still at 1 kHz */
+        assert_true(fl & IMUQ_AHRS_FLAG_BIAS_LIMIT);
+        twin_bias(&t, e);
+        assert_true(fabs(e[0] - 30 * D2R) < 1e-3);
+        twin_init(&t, k, NULL);
+        hold(&t, q, ok, 1.0, 1, 0);
+        fl = hold(&t, q, ok, 1.0, 20000, 1000);
+        assert_false(fl & IMUQ_AHRS_FLAG_BIAS_LIMIT);
+        assert_true(fl & IMUQ_AHRS_FLAG_AT_REST);
+        twin_init(&t, k, NULL);
+        hold(&t, q, big, 1.0, 1, 0);
+        hold(&t, q, big, 1.0, 20000, 1000);
+        fl = hold(&t, q, ok, 1.0, 20000, 1000); /* the sensor's bias back within the limit */
+        assert_false(fl & IMUQ_AHRS_FLAG_BIAS_LIMIT);
+    }
+}
+
 /* issue 10, hostile case 1: the sensor is tipped by 30 deg during a 1 s gap in the samples (the gap's dt is
  * clamped to 100 ms: the turn is never seen by the gyro), then lies still at exactly 1 g for 300 s: within 10 s
  * the attitude is right to 1 deg, and stays so; at rest, nothing rejected */
@@ -541,6 +572,7 @@ int main(void)
         cmocka_unit_test(test_initial_attitude_from_gravity),
         cmocka_unit_test(test_bad_input_outcomes),
         cmocka_unit_test(test_rest_learns_an_uncalibrated_bias),
+        cmocka_unit_test(test_bias_beyond_the_limit_is_flagged),
         cmocka_unit_test(test_recovers_from_a_turn_in_a_sample_gap),
         cmocka_unit_test(test_recovers_from_bias_and_sustained_acceleration),
         cmocka_unit_test(test_calibration),

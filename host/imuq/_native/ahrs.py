@@ -24,7 +24,7 @@ RATE25_ONE = 1 << 25                       # rate25: rad/s x 2^25
 FLAG_NAMES = {
     0x0001: "INITIALISED", 0x0002: "STARTUP", 0x0004: "RECOVERING", 0x0008: "AT_REST", 0x0010: "CALIBRATING",
     0x0020: "ACCEL_REJECTED", 0x0040: "ACCEL_ZERO", 0x0080: "GYRO_SATURATED", 0x0100: "DT_ZERO",
-    0x0200: "DT_CLAMPED", 0x0400: "BAD_INPUT", 0x0800: "ACCEL_MOVING",
+    0x0200: "DT_CLAMPED", 0x0400: "BAD_INPUT", 0x0800: "ACCEL_MOVING", 0x1000: "BIAS_LIMIT",
 }
 FLAG = {name: bit for bit, name in FLAG_NAMES.items()}
 CAL_RESULTS = {-1: "not started", -2: "too few samples", -3: "moved"}

@@ -48,6 +48,8 @@ extern "C" {
 #define IMUQ_AHRS_FLAG_DT_CLAMPED     0x0200u /**< sample: dt > dt_max_us, integrated over dt_max_us only */
 #define IMUQ_AHRS_FLAG_BAD_INPUT      0x0400u /**< float path: gyro non-finite, or accel non-finite or >= 1e6 g */
 #define IMUQ_AHRS_FLAG_ACCEL_MOVING   0x0800u /**< sample: | |a| - 1 g | > 0.1 g (linear acceleration; used) */
+#define IMUQ_AHRS_FLAG_BIAS_LIMIT     0x1000u /**< state: a bias component at +-bias_max_mdps: the gyro's bias is
+                                                   beyond what the filter corrects (the attitude is not trusted) */
 
 /** The time-constant rule's motion time scale: the correlation time of a moving body's velocity (1 s; a hand, a
  * vehicle, a drone holding station): linear acceleration leaks through the inclination low-pass as about
@@ -74,7 +76,9 @@ typedef struct {
     uint32_t bias_sigma_motion_mdps; /**< converged bias uncertainty in motion [10, 10 000] (100) */
     uint32_t bias_sigma_rest_mdps;   /**< converged bias uncertainty at rest [1, 10 000] (30) */
     uint32_t bias_walk_mdps;         /**< bias uncertainty added per 100 s without information [1, 10 000] (100) */
-    uint32_t bias_max_mdps;          /**< bias estimate limited to +-this [100, 50 000] (30 000 = 30 deg/s) */
+    uint32_t bias_max_mdps;          /**< bias estimate limited to +-this [100, 50 000] (30 000 = 30 deg/s: beyond
+                                          the MPU-6050's +-20 deg/s zero-rate tolerance); an estimate held at the
+                                          limit sets IMUQ_AHRS_FLAG_BIAS_LIMIT */
     uint32_t motion_clip_mdps;       /**< motion innovations clipped to +-this [10, 100 000] (2 000) */
     uint32_t scale_sigma_init_ppm;   /**< initial gyro scale uncertainty [0, 50 000] (20 000 = 2 %); 0: scale
                                           estimation off */
