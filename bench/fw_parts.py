@@ -3,7 +3,8 @@
 debug info) summed by part of the project, as a markdown table (stdlib only).
 
 Usage: fw_parts.py ELF [ELF ...]
-Flash = code + read-only data + initialised data; RAM = initialised data + zeroed data (the stack is its own
+Flash = code + read-only data + initialised data; RAM = initialised data + zeroed data + what a reset keeps
+(.noinit, the QEMU boards' simulated chip) (the stack is its own
 section: it is reported apart). What no symbol covers (alignment, literal pools between functions) is "other".
 """
 from __future__ import annotations
@@ -64,10 +65,10 @@ def main() -> int:
     for elf in elfs:
         flash, ram, sec = parts(elf)
         f_total = sum(sec.get(s, 0) for s in (".isr_vector", ".text", ".ARM.exidx", ".data"))
-        r_total = sec.get(".data", 0) + sec.get(".bss", 0)
+        r_total = sec.get(".data", 0) + sec.get(".bss", 0) + sec.get(".noinit", 0)
         board = f"{Path(elf).parent.name}/{Path(elf).name}"
         print(f"\n{board}: flash {f_total} B, RAM {r_total + sec.get('.stack', 0)} B "
-              f"(data + bss {r_total} B, stack {sec.get('.stack', 0)} B)\n")
+              f"(data + bss + noinit {r_total} B, stack {sec.get('.stack', 0)} B)\n")
         print("| part | flash (B) | RAM (B) |")
         print("|------|-----------|---------|")
         names = [name for _, name in PARTS] + [RUNTIME]

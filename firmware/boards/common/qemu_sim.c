@@ -46,7 +46,19 @@ typedef char sim_mount_is_a_rotation[(SIM_ABS_(SIM_MOUNT_X) + SIM_ABS_(SIM_MOUNT
 #define SIM_STARTUP_MS MPU6050_MODEL_STARTUP_MS /* larger: a sensor that answers late (NACKs until then) */
 #endif
 
-static mpu6050_model_t g_model;
+/* The simulated chip is not part of the microcontroller: a reset of the core (the host's RESET command, a
+ * watchdog) does not reset it, and the body it sits on keeps moving. So the model lives in .noinit (common.ld),
+ * which Reset_Handler neither loads nor zeroes and a system reset leaves as it was (QEMU's RAM, like a real SRAM,
+ * keeps its contents across a reset; QEMU starts with it zeroed). `state` says whether it holds a whole model:
+ * SIM_STATE_RUNNING between ticks, SIM_STATE_TICKING while a tick changes it (a reset in that moment leaves a model
+ * half stepped: the next boot powers a new one on), anything else at power-on. */
+#define SIM_STATE_RUNNING 0x51534D31u /* "QSM1" */
+#define SIM_STATE_TICKING 0x51534D54u /* "QSMT" */
+typedef struct {
+    volatile uint32_t state;
+    mpu6050_model_t model;
+} sim_keep_t;
+static sim_keep_t g_keep __attribute__((section(".noinit")));
 static volatile uint32_t g_ms;
 static uint32_t g_reload;   /* SysTick counts per ms - 1 */
 static uint32_t g_per_us;   /* SysTick counts per us */
@@ -57,9 +69,17 @@ void qemu_sim_init(uint32_t core_hz)
     g_core_hz = core_hz;
     g_reload = core_hz / 1000u - 1u;
     g_per_us = core_hz / 1000000u;
-    mpu6050_model_init(&g_model, &SIM_PROFILE, (uint8_t)SIM_WHOAMI, (uint32_t)SIM_STARTUP_MS);
-    static const int8_t mount[3] = {SIM_MOUNT_X, SIM_MOUNT_Y, SIM_MOUNT_Z};
-    (void)mpu6050_model_mount(&g_model, mount); /* checked at build time (sim_mount_is_a_rotation) */
+    if (g_keep.state == SIM_STATE_RUNNING && g_keep.model.profile == &SIM_PROFILE) {
+        /* a reset, not a power-on: the chip and its motion run on from where they are (its registers too: the
+         * driver's bring-up resets them). The core's clock starts again at 0, the model's does not: the sample the
+         * firmware stamps t_us after this boot is the one of model ms `steps` + t_us / 1000 (imuq.fwprofile). */
+        semihost_write_u32("qemu-sim: reset; model ms", g_keep.model.steps);
+    } else {
+        mpu6050_model_init(&g_keep.model, &SIM_PROFILE, (uint8_t)SIM_WHOAMI, (uint32_t)SIM_STARTUP_MS);
+        static const int8_t mount[3] = {SIM_MOUNT_X, SIM_MOUNT_Y, SIM_MOUNT_Z};
+        (void)mpu6050_model_mount(&g_keep.model, mount); /* checked at build time (sim_mount_is_a_rotation) */
+        g_keep.state = SIM_STATE_RUNNING;
+    }
     SYST_RVR = g_reload;
     SYST_CVR = 0;
     SYST_CSR = 7u; /* core clock, interrupt, enable */
@@ -70,7 +90,10 @@ void SysTick_Handler(void)
 {
     uint32_t ms = g_ms + 1u;
     g_ms = ms;
-    if (mpu6050_model_tick(&g_model) && !SIM_NO_INT) {
+    g_keep.state = SIM_STATE_TICKING;
+    bool drdy = mpu6050_model_tick(&g_keep.model);
+    g_keep.state = SIM_STATE_RUNNING;
+    if (drdy && !SIM_NO_INT) {
         data_ready_signal(ms * 1000u);
     }
     qemu_board_tick_hook();
@@ -132,7 +155,7 @@ hal_status_t hal_i2c_write(uint8_t addr7, const uint8_t *data, size_t len, uint3
         return HAL_ERR_NACK;
     }
     uint32_t p = cm_primask_save();
-    int rc = mpu6050_model_write(&g_model, data, len);
+    int rc = mpu6050_model_write(&g_keep.model, data, len);
     cm_primask_restore(p);
     return rc == 0 ? HAL_OK : HAL_ERR_NACK;
 }
@@ -148,9 +171,9 @@ hal_status_t hal_i2c_write_read(uint8_t addr7, const uint8_t *wdata, size_t wlen
         return HAL_ERR_NACK;
     }
     uint32_t p = cm_primask_save(); /* the whole transfer is atomic against the tick that latches samples */
-    int rc = mpu6050_model_write(&g_model, wdata, wlen);
+    int rc = mpu6050_model_write(&g_keep.model, wdata, wlen);
     if (rc == 0) {
-        rc = mpu6050_model_read(&g_model, rdata, rlen);
+        rc = mpu6050_model_read(&g_keep.model, rdata, rlen);
     }
     cm_primask_restore(p);
     return rc == 0 ? HAL_OK : HAL_ERR_NACK;
