@@ -100,7 +100,7 @@ fw-size: $(FW_IMAGES)
 SIZE_TARGETS += fw-size
 
 # End-to-end: the QEMU boards stream to pytest (tests/e2e), bit-exact replay through build/libimuq.so.
-FW_E2E_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(foreach n,imuq-test imuq-wrongchip imuq-nochip imuq-late imuq-noint imuq-mount imuq-rotated,$(FW_BUILD)/$(b)/$(n).elf))
+FW_E2E_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(foreach n,imuq imuq-test imuq-wrongchip imuq-nochip imuq-late imuq-noint imuq-mount imuq-rotated,$(FW_BUILD)/$(b)/$(n).elf))
 # (and the stm32f411 image: its start-up runs in Unicorn against a register model of the chip, tests/e2e/f411model.py)
 FW_E2E_IMAGES += $(FW_BUILD)/stm32f411/imuq.elf
 test-fw-e2e: $(FW_E2E_IMAGES) $(BUILD)/libimuq.so $(VENV_STAMP)
