@@ -80,6 +80,18 @@ uint32_t hal_ticks_hz(void);
 uint32_t hal_irq_save(void);
 void hal_irq_restore(uint32_t saved);
 
+/* ---- Watchdog ---- */
+/* Starts the board's watchdog, where the board has one and uses it: from then on the chip resets itself when
+ * hal_watchdog_kick has not been called for HAL_WATCHDOG_MS (a main loop that hangs). qemu-m3: the CMSDK APB
+ * watchdog of the mps2-an385 (its first expiry raises its interrupt, on NMI; the second resets the system);
+ * qemu-m0 (QEMU's nRF51 has no watchdog) and stm32f411 (its IWDG is not set up yet): none, both calls do nothing.
+ * Once started it is not stopped. */
+void hal_watchdog_start(void);
+/* Feeds the watchdog: the next reset is HAL_WATCHDOG_MS from now. */
+void hal_watchdog_kick(void);
+/* Longer than the application's longest pass between two kicks (the once-a-second sensor retry), with margin. */
+#define HAL_WATCHDOG_MS 3000u
+
 /* ---- Lifetime ---- */
 /* Ends the program with a status: on QEMU boards through semihosting SYS_EXIT_EXTENDED (QEMU's exit status is
  * code & 0xFF); on a real board it resets the chip. Does not return. */

@@ -53,6 +53,10 @@ $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-nochip,$(FW_APP_S
 # A sensor that answers late (from 2.5 s after power-up on): the retry path, with nothing periodic to wake the app.
 # The sensor answers, but its INT pin is not wired.
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-noint,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_NO_INT=1)))
+# A main loop that hangs in flight (tests/e2e/test_fw_reboot.py): the drone profile, and the first bus transfer from
+# model ms 14680 on never returns; the board's watchdog (qemu-m3 only) resets it, 1.5 s of model time later under
+# QEMU (docs/FIRMWARE.md), at 1.3 s into a cycle of the profile.
+$(eval $(call fw_image,qemu-m3,imuq-hang,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,qemu-m3) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE -DSIM_HANG_AT_MS=14680u))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-late,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DSIM_STARTUP_MS=2500u)))
 # Mounting (tests/e2e/test_fw_mount.py): the simulated chip sits rotated on the body (SIM_MOUNT_X/Y/Z: the signed
 # sensor axis along body x, y, z) and the firmware undoes it (FW_MOUNT, the same rotation as an IMUQ_MOUNT_* name);
@@ -101,6 +105,7 @@ SIZE_TARGETS += fw-size
 
 # End-to-end: the QEMU boards stream to pytest (tests/e2e), bit-exact replay through build/libimuq.so.
 FW_E2E_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(foreach n,imuq imuq-test imuq-wrongchip imuq-nochip imuq-late imuq-noint imuq-mount imuq-rotated,$(FW_BUILD)/$(b)/$(n).elf))
+FW_E2E_IMAGES += $(FW_BUILD)/qemu-m3/imuq-hang.elf
 # (and the stm32f411 image: its start-up runs in Unicorn against a register model of the chip, tests/e2e/f411model.py)
 FW_E2E_IMAGES += $(FW_BUILD)/stm32f411/imuq.elf
 test-fw-e2e: $(FW_E2E_IMAGES) $(BUILD)/libimuq.so $(VENV_STAMP)

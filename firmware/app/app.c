@@ -434,6 +434,7 @@ void app_run(app_t *a)
 {
     link_init(&a->link); /* the receiver first: a command already waiting in the UART is not dropped */
     hal_init();
+    hal_watchdog_start(); /* kicked on every pass of the loop below: a loop that hangs resets the chip */
     a->link.text_mode = FW_TEXT_MODE != 0;
     mpu6050_config_default(&a->cfg);
     a->frame_mask = FW_DEFAULT_FRAMES;
@@ -452,6 +453,7 @@ void app_run(app_t *a)
     while (!reached(hal_micros(), MPU6050_STARTUP_US)) {
         hal_sleep_until(MPU6050_STARTUP_US);
     }
+    hal_watchdog_kick();
     bool ok = sensor_bringup(a);
     send_hello(a, IMUQ_HELLO_BOOT);
     if (ok) {
@@ -463,6 +465,7 @@ void app_run(app_t *a)
     }
 
     for (;;) {
+        hal_watchdog_kick();
         /* a command is taken only when its whole answer fits the TX ring: it waits in the queue otherwise (and a
          * full queue drops new commands, counted), never is it half answered or dropped unseen; at most
          * FW_CMDS_PER_PASS per pass, so that a flood of commands does not make the next sample late */

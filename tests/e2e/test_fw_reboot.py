@@ -52,15 +52,15 @@ class Flight:
     stderr: str
 
 
-def _fly(board: str, reset_at_us: Optional[int], until_model_us: int) -> Flight:
-    """Boots the drone image, sends RESET once the device clock reaches reset_at_us (None: never), and records
-    until a frame at model time until_model_us (the device clock after the reset counts from the model time the
-    warm boot reports; before it, the device clock is the model's). Until the reset the device sends no RAW frames
-    (SET_FRAMES: less to emulate and to parse; the filter and the model do not depend on it); the rebooted device
-    streams its defaults, RAW at 1 kHz among them."""
-    s = fwqemu.start(image(board, "imuq"), board)
+def _fly(board: str, name: str, reset_at_us: Optional[int], reboot: bool, until_us: int) -> Flight:
+    """Boots the image `name`, sends RESET once the device clock reaches reset_at_us (None: never), and records
+    until a frame stamped until_us: after the device's reboot (a second boot HELLO) when reboot, else from power-on.
+    Until a reboot the device sends no RAW frames (SET_FRAMES: less to emulate and to parse; the filter and the model
+    do not depend on it); the rebooted device streams its defaults, RAW at 1 kHz among them."""
+    s = fwqemu.start(image(board, name), board)
     msgs: List[P.Message] = []
-    frames_set = reset_sent = booted_again = False
+    frames_set = reset_sent = False
+    boots = 0
     try:
         end = time.monotonic() + WALL_TIMEOUT_S
         while True:
@@ -73,22 +73,17 @@ def _fly(board: str, reset_at_us: Optional[int], until_model_us: int) -> Flight:
             assert data, "the link closed"
             new = [P.parse_frame(f) for f in s.decoder.feed(data)]
             msgs += new
-            if not frames_set and any(isinstance(m, P.Hello) for m in new):
+            boots += sum(1 for m in new if isinstance(m, P.Hello) and m.reason == P.HELLO_BOOT)
+            if not frames_set and boots:
                 s.send(P.FrameType.SET_FRAMES, P.SetFrames(P.SEL_ORIENTATION | P.SEL_STATUS | P.SEL_TEXT).pack())
                 frames_set = True
-            if reset_sent and any(isinstance(m, P.Hello) and m.reason == P.HELLO_BOOT for m in new):
-                booted_again = True
             last = next((m for m in reversed(new) if isinstance(m, (P.RawSample, P.Orientation))), None)
             if last is None:
                 continue
             if reset_at_us is not None and not reset_sent and last.t_us >= reset_at_us:
                 s.send(P.FrameType.RESET)
                 reset_sent = True
-            if reset_at_us is None and last.t_us >= until_model_us:
-                break
-            # after the reset the model's clock is past reset_at_us by the time the device clock, from zero again,
-            # reaches until_model_us - reset_at_us
-            if booted_again and last.t_us >= until_model_us - reset_at_us:  # type: ignore[operator]
+            if boots == (2 if reboot else 1) and last.t_us >= until_us:
                 break
     finally:
         s.sock.close()
@@ -111,16 +106,27 @@ def _at_and_after(t: np.ndarray, e: np.ndarray, t_us: int) -> Tuple[float, float
     return float(e[i]), float(np.max(e[i:]))
 
 
-@pytest.fixture(scope="module", params=["qemu-m3", "qemu-m0"])
-def flights(request) -> Tuple[str, Flight, int, Flight]:
-    board = request.param
-    flown = _fly(board, RESET_AT_US, RESET_AT_US + AFTER_S * 1_000_000 + 500_000)
+# (board, how the reset comes): the host's RESET command on both boards; on qemu-m3 also its watchdog, after the
+# imuq-hang image's main loop stops in a bus transfer at model ms HANG_AT_MS
+HANG_AT_MS = 14_680  # mk/firmware.mk: imuq-hang
+WATCHDOG_MS = 3_000  # HAL_WATCHDOG_MS (firmware/hal.h)
+CASES = [("qemu-m3", "command"), ("qemu-m0", "command"), ("qemu-m3", "watchdog")]
+
+
+@pytest.fixture(scope="module", params=CASES, ids=[f"{b}-{h}" for b, h in CASES])
+def flights(request) -> Tuple[str, str, Flight, int, Flight]:
+    board, how = request.param
+    until = AFTER_S * 1_000_000 + 500_000
+    if how == "command":
+        flown = _fly(board, "imuq", RESET_AT_US, True, until)
+    else:
+        flown = _fly(board, "imuq-hang", None, True, until)
     found = re.findall(r"qemu-sim: reset; model ms (\d+)", flown.stderr)
     assert len(found) == 1, f"the warm boot's report is missing: {flown.stderr!r}"
     reset_ms = int(found[0])
     # the same flight without the reset, to the same model time
-    plain = _fly(board, None, reset_ms * 1000 + AFTER_S * 1_000_000 + 500_000)
-    return board, flown, reset_ms, plain
+    plain = _fly(board, "imuq", None, False, reset_ms * 1000 + until)
+    return board, how, flown, reset_ms, plain
 
 
 def _after_reset(f: Flight) -> Tuple[List[P.Message], List[P.Message]]:
@@ -130,15 +136,25 @@ def _after_reset(f: Flight) -> Tuple[List[P.Message], List[P.Message]]:
 
 
 def test_reboot_keeps_the_link_and_the_flight(flights) -> None:
-    board, flown, reset_ms, _ = flights
+    board, how, flown, reset_ms, _ = flights
     assert flown.stats.errors == 0, flown.stats
     before, after = _after_reset(flown)
     acks = [m for m in before if isinstance(m, P.Ack) and m.cmd_type == P.FrameType.RESET]
-    assert len(acks) == 1 and acks[0].result == P.ACK_OK
     last_before = [m.t_us for m in before if isinstance(m, P.Orientation)][-1]
-    # the reset came within a few ms of the command; the model ran on from there (it did not start again at 0)
-    assert RESET_AT_US <= last_before < RESET_AT_US + 50_000
-    assert last_before // 1000 <= reset_ms <= last_before // 1000 + 15, (last_before, reset_ms)
+    if how == "command":
+        assert len(acks) == 1 and acks[0].result == P.ACK_OK
+        # the reset came within a few ms of the command; the model ran on from there (it did not start again at 0)
+        assert RESET_AT_US <= last_before < RESET_AT_US + 50_000
+        assert last_before // 1000 <= reset_ms <= last_before // 1000 + 15, (last_before, reset_ms)
+    else:
+        # the loop stopped at the hang; the watchdog, no longer kicked, reset the chip HAL_WATCHDOG_MS of its own
+        # clock later, and the model had flown on meanwhile. In model time (SysTick ticks) that is half as long under
+        # QEMU's -icount with the core asleep in WFI (measured; docs/FIRMWARE.md): either is accepted here
+        assert not acks
+        hung = re.findall(r"qemu-sim: bus hangs; model ms (\d+)", flown.stderr)
+        assert [int(h) for h in hung] == [HANG_AT_MS], flown.stderr
+        assert HANG_AT_MS - 20 <= last_before // 1000 <= HANG_AT_MS
+        assert HANG_AT_MS + WATCHDOG_MS // 2 - 20 <= reset_ms <= HANG_AT_MS + WATCHDOG_MS + 20, reset_ms
     hello = after[0]
     assert isinstance(hello, P.Hello) and hello.seq == 0 and hello.board == board
     # the rebooted device streams on the same link: continuous sequence numbers and samples from its own zero
@@ -160,7 +176,7 @@ def test_reboot_keeps_the_link_and_the_flight(flights) -> None:
 
 
 def test_boot_calibration_in_motion_is_refused(flights) -> None:
-    _, flown, _, plain = flights
+    _, _, flown, _, plain = flights
     before, after = _after_reset(flown)
 
     def cal_ends(msgs: List[P.Message]) -> List[str]:
@@ -185,7 +201,7 @@ def test_boot_calibration_in_motion_is_refused(flights) -> None:
 
 
 def test_attitude_converges_after_the_reset(flights) -> None:
-    board, flown, reset_ms, plain = flights
+    board, how, flown, reset_ms, plain = flights
     _, after = _after_reset(flown)
     t0 = reset_ms * 1000
     t, e = _inclination_deg([m for m in after if isinstance(m, P.Orientation)], t0)
@@ -195,7 +211,7 @@ def test_attitude_converges_after_the_reset(flights) -> None:
     rows: Dict[int, Tuple[float, float, float, float]] = {}
     for s in MARKS_S:
         rows[s] = _at_and_after(t, e, t0 + s * 1_000_000) + _at_and_after(tp, ep, t0 + s * 1_000_000)
-    print(f"\n{board}: reset at model time {reset_ms / 1000:.3f} s, recorded to {(t[-1] - t0) / 1e6:.1f} s after it;"
+    print(f"\n{board}, reset by {how}: at model time {reset_ms / 1000:.3f} s, recorded to {(t[-1] - t0) / 1e6:.1f} s after it;"
           f" inclination error (deg) of the rebooted firmware and of the same flight without a reset")
     print("| after reset | reboot: at | reboot: max from then on | no reset: at | no reset: max from then on |")
     print("|---|---|---|---|---|")

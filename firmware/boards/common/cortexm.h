@@ -49,6 +49,12 @@ static inline void cm_nvic_pend(uint32_t irq)
     REG32(0xE000E200u + 4u * (irq / 32u)) = 1u << (irq % 32u);
 }
 
+/* Sleep until an interrupt (taken at once when unmasked). */
+static inline void cm_wfi(void)
+{
+    __asm__ volatile("wfi" ::: "memory");
+}
+
 /* Sleep until an interrupt is pending; with PRIMASK set around the caller's check, a wake-up is never lost
  * (WFI wakes on a pending interrupt even when PRIMASK masks it; the interrupt runs after cpsie). */
 static inline void cm_wfi_unlock(void)

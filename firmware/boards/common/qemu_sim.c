@@ -42,6 +42,9 @@ typedef char sim_mount_is_a_rotation[(SIM_ABS_(SIM_MOUNT_X) + SIM_ABS_(SIM_MOUNT
                                       SIM_ABS_(SIM_MOUNT_X) * SIM_ABS_(SIM_MOUNT_Y) * SIM_ABS_(SIM_MOUNT_Z) == 6 &&
                                       (SIM_EVEN_ ? 1 : 0) == ((SIM_MOUNT_X) * (SIM_MOUNT_Y) * (SIM_MOUNT_Z) > 0 ? 1 : 0))
                                          ? 1 : -1];
+#ifndef SIM_HANG_AT_MS
+#define SIM_HANG_AT_MS 0u /* > 0: the first bus transfer from this model ms on never returns (once per power-on) */
+#endif
 #ifndef SIM_STARTUP_MS
 #define SIM_STARTUP_MS MPU6050_MODEL_STARTUP_MS /* larger: a sensor that answers late (NACKs until then) */
 #endif
@@ -56,6 +59,7 @@ typedef char sim_mount_is_a_rotation[(SIM_ABS_(SIM_MOUNT_X) + SIM_ABS_(SIM_MOUNT
 #define SIM_STATE_TICKING 0x51534D54u /* "QSMT" */
 typedef struct {
     volatile uint32_t state;
+    uint32_t hung; /* SIM_HANG_AT_MS has struck since power-on */
     mpu6050_model_t model;
 } sim_keep_t;
 static sim_keep_t g_keep __attribute__((section(".noinit")));
@@ -78,6 +82,7 @@ void qemu_sim_init(uint32_t core_hz)
         mpu6050_model_init(&g_keep.model, &SIM_PROFILE, (uint8_t)SIM_WHOAMI, (uint32_t)SIM_STARTUP_MS);
         static const int8_t mount[3] = {SIM_MOUNT_X, SIM_MOUNT_Y, SIM_MOUNT_Z};
         (void)mpu6050_model_mount(&g_keep.model, mount); /* checked at build time (sim_mount_is_a_rotation) */
+        g_keep.hung = 0u;
         g_keep.state = SIM_STATE_RUNNING;
     }
     SYST_RVR = g_reload;
@@ -145,8 +150,25 @@ void board_wake_cancel(void)
 }
 
 
+/* The SIM_HANG_AT_MS fault (the imuq-hang images): a bus transfer that never returns, as a driver waiting forever
+ * on a flag would, with interrupts on (the model's tick runs on, the body keeps moving): what a watchdog is for.
+ * Once per power-on: the warm boot after the watchdog's reset flies on. */
+static void sim_hang(void)
+{
+#if SIM_HANG_AT_MS > 0
+    if (g_keep.hung == 0u && g_keep.model.steps >= SIM_HANG_AT_MS) {
+        g_keep.hung = 1u;
+        semihost_write_u32("qemu-sim: bus hangs; model ms", g_keep.model.steps);
+        for (;;) {
+            cm_wfi();
+        }
+    }
+#endif
+}
+
 hal_status_t hal_i2c_write(uint8_t addr7, const uint8_t *data, size_t len, uint32_t timeout_us)
 {
+    sim_hang();
     (void)timeout_us; /* the model answers at once */
     if (len == 0u || len > HAL_I2C_MAX_LEN) {
         return HAL_ERR_ARG;
@@ -164,6 +186,7 @@ hal_status_t hal_i2c_write_read(uint8_t addr7, const uint8_t *wdata, size_t wlen
                                 uint32_t timeout_us)
 {
     (void)timeout_us;
+    sim_hang();
     if (wlen == 0u || wlen > HAL_I2C_MAX_LEN || rlen == 0u || rlen > HAL_I2C_MAX_LEN) {
         return HAL_ERR_ARG;
     }

@@ -46,6 +46,15 @@ void hal_init(void)
     qemu_sim_init(CORE_HZ);
 }
 
+/* QEMU's nRF51 has no watchdog (its WDT is not emulated): the application's calls do nothing (hal.h). */
+void hal_watchdog_start(void)
+{
+}
+
+void hal_watchdog_kick(void)
+{
+}
+
 /* Watchdog: if the TXDRDY interrupt got lost while a byte was pending (QEMU raises the event late when the host
  * side of the chardev was full), pend the UART interrupt so the ring keeps draining. */
 void qemu_board_tick_hook(void)

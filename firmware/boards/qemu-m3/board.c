@@ -15,6 +15,17 @@
 #define IRQ_UART0_RX 0u
 #define IRQ_UART0_TX 1u
 
+/* CMSDK APB watchdog (ARM DDI0479C, section 4.6) at 0x40008000, clocked like the core; its interrupt is the NMI */
+#define WDOG_BASE 0x40008000u
+#define WDOG_LOAD REG32(WDOG_BASE + 0x000u)
+#define WDOG_CTRL REG32(WDOG_BASE + 0x008u)   /* bit0 INTEN (the counter runs, interrupt), bit1 RESEN */
+#define WDOG_INTCLR REG32(WDOG_BASE + 0x00Cu) /* any write: clears the interrupt, reloads the counter */
+#define WDOG_MIS REG32(WDOG_BASE + 0x014u)    /* bit0: the watchdog's interrupt is raised */
+#define WDOG_LOCK REG32(WDOG_BASE + 0xC00u)   /* 0x1ACCE551 unlocks the other registers, any other value locks */
+#define WDOG_UNLOCK 0x1ACCE551u
+/* the counter runs down twice before the reset (interrupt, then reset): half the timeout each */
+#define WDOG_LOAD_VALUE (CORE_HZ / 1000u * (HAL_WATCHDOG_MS / 2u))
+
 #ifndef UART_TX_RING
 #define UART_TX_RING 2048u
 #endif
@@ -38,6 +49,33 @@ void hal_init(void)
     cm_nvic_enable(IRQ_UART0_RX);
     cm_nvic_enable(IRQ_UART0_TX);
     qemu_sim_init(CORE_HZ);
+}
+
+void hal_watchdog_start(void)
+{
+    WDOG_LOCK = WDOG_UNLOCK;
+    WDOG_LOAD = WDOG_LOAD_VALUE;
+    WDOG_INTCLR = 1u;
+    WDOG_CTRL = 3u; /* INTEN | RESEN */
+    WDOG_LOCK = 0u;
+}
+
+void hal_watchdog_kick(void)
+{
+    WDOG_LOCK = WDOG_UNLOCK;
+    WDOG_INTCLR = 1u;
+    WDOG_LOCK = 0u;
+}
+
+/* The NMI: the watchdog's first expiry (the main loop has not kicked it for HAL_WATCHDOG_MS / 2). Nothing to do:
+ * left uncleared, the counter's second expiry resets the system, and the interrupts (the model's tick) run on
+ * meanwhile. Any other NMI is a fault, as on every board. */
+void WDOG_NMI_Handler(void);
+void WDOG_NMI_Handler(void)
+{
+    if ((WDOG_MIS & 1u) == 0u) {
+        hal_exit(HAL_EXIT_NMI);
+    }
 }
 
 void qemu_board_tick_hook(void)

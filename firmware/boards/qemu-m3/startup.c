@@ -7,13 +7,14 @@
 void SysTick_Handler(void);
 void UART0RX_Handler(void);
 void UART0TX_Handler(void);
+void WDOG_NMI_Handler(void); /* board.c: the CMSDK watchdog's interrupt is the NMI */
 
 typedef void (*vector_t)(void);
 
 __attribute__((section(".isr_vector"), used)) static const vector_t g_vectors[16 + 32] = {
     (vector_t)(uintptr_t)&_estack,
     Reset_Handler,
-    NMI_Handler,
+    WDOG_NMI_Handler,
     HardFault_Handler,
     MemFault_Handler, /* MemManage */
     MemFault_Handler, /* BusFault */

@@ -116,6 +116,15 @@ const hal_board_info_t *hal_board_info(void)
     return &g_info;
 }
 
+/* The IWDG is not set up yet: the application's watchdog calls do nothing on this board (hal.h). */
+void hal_watchdog_start(void)
+{
+}
+
+void hal_watchdog_kick(void)
+{
+}
+
 /* 96 MHz SYSCLK from the PLL: HSE 25 MHz / M 25 * N 192 / P 2 (USB clock / Q 4 = 48 MHz). If the crystal does not
  * start, the same PLL runs from HSI 16 MHz (M 16). Flash 3 wait states (RM0383 table 6: 90-100 MHz at 2.7-3.6 V),
  * voltage scale 1 (up to 100 MHz), APB1 48 MHz (max 50), APB2 96 (max 100).
