@@ -3,7 +3,10 @@
 The QEMU boards' MPU-6050 model (firmware/sim/mpu6050_model.c) takes one physics step per 1 ms board tick: the body
 rate of the current segment (millidegrees/s, chip = body axes) held for 1 ms, rotating body->earth by right
 multiplication, q_{k} = q_{k-1} * exp(omega dt / 2). Segments repeat after the last. The sample stamped t_us by
-the firmware was taken after t_us / 1000 steps (the board's microsecond clock is the tick count x 1000). The initial
+the firmware was taken after t_us / 1000 steps (the board's microsecond clock is the tick count x 1000). A reset of
+the board does not reset the model (it is kept in .noinit RAM, docs/FIRMWARE.md): after one, the boot prints
+`qemu-sim: reset; model ms S` on QEMU's stderr and the sample stamped t_us is the one after S + t_us / 1000 steps,
+so its truth is truth(profile, S * 1000 + t_us). The initial
 attitude is the profile's q0, normalised and rounded to Q2.30 as the firmware's header has it
 (scripts/gen_sim_profile.py). Here each segment is applied in closed form, so the only difference from the model
 is the model's own Q2.30 rounding (< 1e-6 rad over minutes).

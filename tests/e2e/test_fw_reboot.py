@@ -1,5 +1,6 @@
 """A reboot in flight (issue 18, item 3): the QEMU firmware flying the drone profile is reset in the middle of the
-flight, by the host's RESET command, and the body keeps moving across the reset.
+flight, by the host's RESET command (both boards) or by the watchdog after its main loop hangs (qemu-m3, the
+imuq-hang image), and the body keeps moving across the reset.
 
 The simulated MPU-6050 is not part of the microcontroller: it lives in .noinit RAM, which neither Reset_Handler nor
 a system reset clears (firmware/boards/common/qemu_sim.c), so its motion and its clock run on; the warm boot says on
@@ -9,14 +10,14 @@ is refused (`cal end ... result -3 bias unchanged: moved`); the firmware runs on
 the host keeps receiving on the same link, and the attitude converges anyway.
 
 Error after the reset, defined here: the inclination (tilt) error of the ORIENTATION frames against the profile's
-truth (imuq.fwprofile) at the same model time; "error within T" is the largest error from T after the reset to
-the end of the recording, which runs AFTER_S after the reset. The issue's figures are asserted: < 2 deg within
+truth (imuq.fwprofile) at the same model time; the time after the reset is the rebooted device's clock (it starts
+at the warm boot, a few microseconds of emulated time after the reset); "error within T" is the largest error from
+T after the reset to the end of the recording, which runs AFTER_S after the reset. The issue's figures are asserted: < 2 deg within
 10 s, < 1 deg within 30 s. The same image flown without a reset gives the error at the same flight times: what
 the filter makes of the profile's motion itself, when it had its boot calibration at rest.
 """
 from __future__ import annotations
 
-import math
 import re
 import socket
 import time
@@ -113,20 +114,26 @@ WATCHDOG_MS = 3_000  # HAL_WATCHDOG_MS (firmware/hal.h)
 CASES = [("qemu-m3", "command"), ("qemu-m0", "command"), ("qemu-m3", "watchdog")]
 
 
+UNTIL_US = AFTER_S * 1_000_000 + 500_000  # the rebooted device's clock at the end of a recording
+RESET_LATEST_US = RESET_AT_US + 200_000  # every reset here comes before (asserted): one flight without it per board
+_PLAIN: Dict[str, Flight] = {}
+
+
 @pytest.fixture(scope="module", params=CASES, ids=[f"{b}-{h}" for b, h in CASES])
 def flights(request) -> Tuple[str, str, Flight, int, Flight]:
     board, how = request.param
-    until = AFTER_S * 1_000_000 + 500_000
     if how == "command":
-        flown = _fly(board, "imuq", RESET_AT_US, True, until)
+        flown = _fly(board, "imuq", RESET_AT_US, True, UNTIL_US)
     else:
-        flown = _fly(board, "imuq-hang", None, True, until)
+        flown = _fly(board, "imuq-hang", None, True, UNTIL_US)
     found = re.findall(r"qemu-sim: reset; model ms (\d+)", flown.stderr)
     assert len(found) == 1, f"the warm boot's report is missing: {flown.stderr!r}"
     reset_ms = int(found[0])
-    # the same flight without the reset, to the same model time
-    plain = _fly(board, "imuq", None, False, reset_ms * 1000 + until)
-    return board, how, flown, reset_ms, plain
+    assert reset_ms * 1000 <= RESET_LATEST_US, reset_ms
+    # the same flight without the reset, past the same model time
+    if board not in _PLAIN:
+        _PLAIN[board] = _fly(board, "imuq", None, False, RESET_LATEST_US + UNTIL_US)
+    return board, how, flown, reset_ms, _PLAIN[board]
 
 
 def _after_reset(f: Flight) -> Tuple[List[P.Message], List[P.Message]]:
