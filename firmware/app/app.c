@@ -391,13 +391,21 @@ static void process_sample(app_t *a, uint32_t t_us)
     a->cost.frame += c3 - c2;
 }
 
+/* Data-ready events while the sensor is not up mean nothing, and a pending one ends every hal_sleep_until at once:
+ * dropped before such a sleep. (A chip that ran on through a reset of the board, in flight, still pulses INT before
+ * its bring-up; without this the start-up wait and the retry wait would spin instead of sleeping.) */
+static void data_ready_drop(void)
+{
+    uint32_t t_dummy;
+    (void)hal_data_ready_take(&t_dummy);
+}
+
 /* The sensor has just been (re)started: a fresh filter, the boot calibration once the gyro has settled. */
 static void sensor_ready(app_t *a)
 {
     filter_start(a);
     log_msg(a, "mount " FW_STR(FW_MOUNT)); /* the mounting the RAW frames and the filter are in (body axes) */
-    uint32_t t_dummy;
-    (void)hal_data_ready_take(&t_dummy); /* forget events from before the filter existed */
+    data_ready_drop(); /* forget events from before the filter existed */
     calibration_request(a, FW_BOOT_CAL_MS, FW_CAL_SETTLE_MS);
     a->drdy_deadline_us = hal_micros() + FW_DRDY_TIMEOUT_MS * 1000u;
 }
@@ -451,6 +459,7 @@ void app_run(app_t *a)
     /* The sensor powers up with the board: no access before its start-up time (hal_micros counts from hal_init,
      * which is at most a few ms after power-up; waiting the whole maximum from there is on the safe side). */
     while (!reached(hal_micros(), MPU6050_STARTUP_US)) {
+        data_ready_drop();
         hal_sleep_until(MPU6050_STARTUP_US);
     }
     hal_watchdog_kick();
@@ -484,6 +493,7 @@ void app_run(app_t *a)
                 sensor_retry(a, now);
             } else if (!busy) {
                 /* the retry comes from this deadline, not from an interrupt */
+                data_ready_drop();
                 hal_sleep_until(waiting && !reached(soon, a->retry_at_us) ? soon : a->retry_at_us);
             }
             continue;
