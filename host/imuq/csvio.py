@@ -469,6 +469,12 @@ def _text(b: bytes) -> str:
     return b.decode("utf-8", errors="replace")
 
 
+def is_decimal(s: str) -> bool:
+    """s is a non-negative integer in ASCII digits (str.isdigit also takes other scripts' digits and superscripts,
+    int() also takes '1_000' and surrounding blanks)."""
+    return s.isascii() and s.isdigit()
+
+
 def _num(v: object) -> str:
     return f"{v:.6f}" if isinstance(v, (float, np.floating)) else str(v)
 

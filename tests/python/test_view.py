@@ -50,7 +50,7 @@ def test_the_page_loads_nothing_from_another_host() -> None:
     assert imap["imports"] == {"three": "/static/three/three.module.js", "three/addons/": "/static/three/addons/"}
     js = (STATIC / "view.js").read_text()
     assert set(re.findall(r'^import .* from "([^"]+)";$', js, re.M)) == {"three", "three/addons/OrbitControls.js"}
-    assert "ws://${location.host}/ws" in js
+    assert "ws://${location.host}/ws?token=" in js
 
 
 @pytest.fixture
@@ -99,10 +99,17 @@ class Page:
         return [m for m in self.msgs if m["type"] == "state"]
 
 
+async def session_token(http: aiohttp.ClientSession, url: str) -> str:
+    """The session's token, as the page gets it: from the page the server serves."""
+    async with http.get(url) as r:
+        return re.search(r'<meta name="imuq-token" content="([^"]+)">', await r.text()).group(1)
+
+
 def page(url: str, body: Callable[[Page], Any]) -> Any:
     async def main() -> Any:
         async with aiohttp.ClientSession() as http:
-            async with http.ws_connect(url + "ws") as ws:
+            token = await session_token(http, url)
+            async with http.ws_connect(url + "ws?token=" + token) as ws:
                 return await body(Page(ws))
     return asyncio.run(main())
 

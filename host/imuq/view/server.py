@@ -3,7 +3,11 @@ WebSocket per page carrying JSON messages both ways (docs/VIEW.md)."""
 from __future__ import annotations
 
 import asyncio
+import hmac
+import ipaddress
 import json
+import math
+import secrets
 import sys
 from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Set, Union
@@ -11,6 +15,7 @@ from typing import Any, Callable, Dict, Optional, Set, Union
 from aiohttp import WSMsgType, web
 
 from ..errors import CliError
+from .commands import MAX_MESSAGE_BYTES, BadCommand, parse
 from .sources import LiveSource, Message, Playback
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -58,14 +63,106 @@ class Hub:
 
 
 Source = Union[LiveSource, Playback]
+TOKEN_PLACEHOLDER = '<meta name="imuq-token" content="">'
+SECURITY_HEADERS = {"Cache-Control": "no-store", "X-Frame-Options": "DENY", "X-Content-Type-Options": "nosniff",
+                    "Referrer-Policy": "no-referrer",
+                    "Content-Security-Policy": "default-src 'self'; connect-src 'self'; frame-ancestors 'none'; "
+                                               "object-src 'none'; base-uri 'none'"}
 
 
-def make_app(hub: Hub, source: Source) -> web.Application:
-    async def index(_request: web.Request) -> web.FileResponse:
-        return web.FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-store"})
+def _clean(v: Any) -> Any:
+    """v with every non-finite float replaced by None (strict JSON)."""
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
 
-    async def websocket(request: web.Request) -> web.WebSocketResponse:
-        ws = web.WebSocketResponse(heartbeat=20.0)
+
+def dumps(msg: Message) -> str:
+    """Strict JSON (RFC 8259: no NaN or Infinity, which a browser's JSON.parse refuses): a value that is not
+    finite becomes null (the messages say what is missing: frame.valid)."""
+    try:
+        return json.dumps(msg, allow_nan=False)
+    except ValueError:
+        return json.dumps(_clean(msg), allow_nan=False)
+
+
+class Access:
+    """Who may talk to the view: requests whose Host header names an address the server is bound to (so a DNS
+    name an attacker rebinds to 127.0.0.1 is refused), WebSockets from the view's own origin only (browsers send
+    Origin and apply no same-origin policy to WebSockets) that present the session's token (written into the page,
+    which another origin cannot read). docs/VIEW.md has the threat model."""
+
+    def __init__(self, bind: str) -> None:
+        self.bind = bind
+        self.token = secrets.token_urlsafe(24)
+        self.port: Optional[int] = None  # set once the server listens
+
+    def host_ok(self, host: Optional[str]) -> bool:
+        if not host or self.port is None:
+            return False
+        name, sep, port = host.rpartition(":")
+        if not sep or "]" in port:  # no port: browsers always send it for a port other than 80
+            name, port = host, "80"
+        if port != str(self.port):
+            return False
+        name = name.lower()
+        if name.startswith("[") and name.endswith("]"):
+            name = name[1:-1]
+        if name == self.bind.lower() or name == "localhost":
+            return True
+        try:
+            addr = ipaddress.ip_address(name)
+        except ValueError:
+            return False  # a DNS name other than the one given to --bind: DNS rebinding
+        try:
+            bound = ipaddress.ip_address(self.bind)
+        except ValueError:
+            return False
+        if bound.is_unspecified:  # 0.0.0.0 / :: serve every address of the machine: any address literal
+            return True
+        return addr == bound or (bound.is_loopback and addr.is_loopback)
+
+    def origin_ok(self, origin: Optional[str], host: Optional[str]) -> bool:
+        """A browser's Origin must be this server as the page was loaded from it; none (not a browser) passes to
+        the token check."""
+        if origin is None:
+            return True
+        return host is not None and self.host_ok(host) and origin == f"http://{host}"
+
+    def token_ok(self, token: Optional[str]) -> bool:
+        return token is not None and hmac.compare_digest(token.encode("utf-8", "replace"), self.token.encode())
+
+
+def make_app(hub: Hub, source: Source, access: Access) -> web.Application:
+    page = (STATIC / "index.html").read_text(encoding="utf-8")
+    if TOKEN_PLACEHOLDER not in page:
+        raise RuntimeError("index.html has no token placeholder")
+    mode = "live" if isinstance(source, LiveSource) else "file"
+
+    @web.middleware
+    async def guard(request: web.Request, handler: Callable[[web.Request], Any]) -> web.StreamResponse:
+        if not access.host_ok(request.headers.get("Host")):
+            return web.Response(status=421, text="imuq view: this server does not serve that host name\n")
+        resp = await handler(request)
+        if not isinstance(resp, web.WebSocketResponse):
+            for k, v in SECURITY_HEADERS.items():
+                resp.headers.setdefault(k, v)
+        return resp
+
+    async def index(_request: web.Request) -> web.Response:
+        html = page.replace(TOKEN_PLACEHOLDER, f'<meta name="imuq-token" content="{access.token}">')
+        return web.Response(text=html, content_type="text/html")
+
+    async def websocket(request: web.Request) -> web.StreamResponse:
+        if not access.origin_ok(request.headers.get("Origin"), request.headers.get("Host")):
+            return web.Response(status=403, text="imuq view: WebSocket from another origin refused\n")
+        if not access.token_ok(request.query.get("token")):
+            return web.Response(status=403, text="imuq view: WebSocket without this session's token refused\n")
+        ws = web.WebSocketResponse(heartbeat=20.0, max_msg_size=MAX_MESSAGE_BYTES)
         await ws.prepare(request)
         q: "asyncio.Queue[Optional[Message]]" = asyncio.Queue()
         for kind in ("hello", "state"):
@@ -78,29 +175,30 @@ def make_app(hub: Hub, source: Source) -> web.Application:
                 msg = await q.get()
                 if msg is None or ws.closed:
                     break
-                await ws.send_str(json.dumps(msg))
+                await ws.send_str(dumps(msg))
             await ws.close()
 
         task = asyncio.ensure_future(sender())
         hub.senders.add(task)
         task.add_done_callback(hub.senders.discard)
         try:
-            async for m in ws:
-                if m.type != WSMsgType.TEXT:
-                    continue
+            async for m in ws:  # (aiohttp closes a socket that sends more than MAX_MESSAGE_BYTES: code 1009)
                 try:
-                    msg = json.loads(m.data)
-                except ValueError:
-                    continue
-                if isinstance(msg, dict):
-                    source.command(msg)
+                    if m.type != WSMsgType.TEXT:
+                        raise BadCommand("a command is a JSON text message, not binary")
+                    source.command(parse(m.data, mode))
+                except BadCommand as exc:
+                    if q.qsize() > CLIENT_BACKLOG:  # a page sending faster than it reads its answers: closed
+                        await ws.close(code=1008, message=b"too many bad messages unread")
+                        break
+                    q.put_nowait({"type": "error", "error": str(exc)})
         finally:
             hub.queues.discard(q)
             q.put_nowait(None)
             await task
         return ws
 
-    app = web.Application()
+    app = web.Application(middlewares=[guard], client_max_size=MAX_MESSAGE_BYTES)
     app.router.add_get("/", index)
     app.router.add_get("/ws", websocket)
     app.router.add_static("/static/", STATIC)
@@ -116,7 +214,8 @@ async def serve(make_source: Callable[[Hub], Source], host: str, port: int, on_u
     if isinstance(source, Playback):  # (a live source says hello from its thread, once it has the device's)
         hub.publish(source.hello())
         source.seek(float(source.track.t[0]))
-    runner = web.AppRunner(make_app(hub, source), access_log=None, handle_signals=False)
+    access = Access(host)
+    runner = web.AppRunner(make_app(hub, source, access), access_log=None, handle_signals=False)
     await runner.setup()
     site = web.TCPSite(runner, host, port)
     try:
@@ -125,6 +224,7 @@ async def serve(make_source: Callable[[Hub], Source], host: str, port: int, on_u
         await runner.cleanup()
         raise CliError(f"cannot serve on {host}:{port}: {exc.strerror or exc} (another --http-port?)") from None
     addr: Any = runner.addresses[0]
+    access.port = int(addr[1])
     shown = f"[{addr[0]}]" if ":" in str(addr[0]) else addr[0]
     on_url(f"http://{shown}:{addr[1]}/")
     try:

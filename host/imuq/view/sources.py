@@ -6,6 +6,7 @@ import dataclasses
 import math
 import os
 import queue
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 from .. import csvio
 from .. import protocol as P
 from .._native.ahrs import FLAG_NAMES
-from ..errors import CliError
+from ..errors import INTERNAL_ERROR, CliError
 from ..live import LiveState
 from ..log import ORIENTATION_COLUMNS
 from ..session import LinkLost, Reconnected, Session
@@ -45,12 +46,20 @@ def flag_names(flags: int) -> List[str]:
     return [name for bit, name in sorted(FLAG_NAMES.items()) if flags & bit]
 
 
+def _finite(v: float) -> Optional[float]:
+    return v if math.isfinite(v) else None
+
+
 def frame(seq: Optional[int], t_us: int, q: Sequence[float], flags: Optional[int],
           q16: Optional[Sequence[int]] = None) -> Message:
-    """One orientation as the page gets it: q (w,x,y,z as recorded), roll/pitch/yaw in degrees (telemetry)."""
+    """One orientation as the page gets it: q (w,x,y,z as recorded), roll/pitch/yaw in degrees (telemetry).
+    Strict JSON: a value that is not finite is null, and `valid` is false when q is no rotation (a zero or
+    non-finite quaternion: nothing to draw)."""
     w, x, y, z = (float(v) for v in q)
     roll, pitch, yaw = euler_deg(w, x, y, z)
-    out: Message = {"seq": seq, "t_us": int(t_us), "q": [w, x, y, z], "euler": [roll, pitch, yaw],
+    valid = all(math.isfinite(v) for v in (roll, pitch, yaw))
+    out: Message = {"seq": seq, "t_us": int(t_us), "q": [_finite(v) for v in (w, x, y, z)],
+                    "euler": [_finite(v) for v in (roll, pitch, yaw)], "valid": valid,
                     "flags": flags, "flag_names": flag_names(flags) if flags is not None else []}
     if q16 is not None:
         out["q16"] = [int(v) for v in q16]
@@ -138,10 +147,12 @@ class LiveSource:
                 msg = self._commands.get_nowait()
             except queue.Empty:
                 break
+            # commands reach here validated by the server's schema (view/commands.py); a device that cannot take
+            # one now is the device's answer, never the end of this thread
             if msg.get("cmd") == "calibrate":
-                ms = int(msg.get("ms") or 0)
-                if not 0 <= ms <= 0xFFFF:
-                    self.publish({"type": "ack", "cmd": "calibrate", "result": f"bad duration {ms} ms"})
+                ms = msg.get("ms", 0)
+                if not (isinstance(ms, int) and not isinstance(ms, bool) and 0 <= ms <= 0xFFFF):
+                    self.publish({"type": "ack", "cmd": "calibrate", "result": "bad duration (0..65535 ms)"})
                     continue
                 seq = self.sess.send(P.Calibrate(ms))
                 self._pending[seq] = ("calibrate", time.monotonic() + ACK_TIMEOUT_S)
@@ -184,6 +195,10 @@ class LiveSource:
         except CliError as exc:  # LinkError, ProtocolMismatch: the page and the command say it
             self.error = exc
             self.state.link_down = str(exc)
+        except Exception as exc:  # a bug: the page and the command say it, and imuq view exits non-zero
+            self.error = CliError(f"internal error in the device thread: {type(exc).__name__}: {exc} "
+                                  f"(please report it)", status=INTERNAL_ERROR)
+            self.state.link_down = str(self.error)
         finally:
             final = self.snapshot()
             final["final"] = True
@@ -196,42 +211,93 @@ class LiveSource:
 
 
 # ---- a log file played back ---------------------------------------------------------------------------------
-@dataclasses.dataclass
+RECORD = np.dtype([("q", "<f8", (4,)), ("flags", "<i8"), ("seq", "<i8")])
+
+
 class Track:
-    t: np.ndarray                  # (N,) s, continuous across device resets
-    q: np.ndarray                  # (N, 4) w, x, y, z
-    flags: Optional[np.ndarray]    # (N,) or None (a plain t,qw,qx,qy,qz file)
-    seq: Optional[np.ndarray]
-    lost: int                      # frames lost, from the log's "# lost N frames" lines
-    resets: int                    # "# device reset" lines
+    """An orientation log read once, block by block (csvio.TableReader), into two unnamed temporary files that are
+    mapped read-only: the times (float64, searched by bisection: a seek touches a few pages) and the records (q,
+    flags, seq). The process's memory does not grow with the file's length; the files vanish with the process.
+
+    t: (N,) s, continuous across device resets (after a reset the device's clock starts again: the time axis runs
+    on, one step later, the step being the median step of the records before it); q: (N, 4) w, x, y, z; flags and
+    seq: (N,) or None (a plain t,qw,qx,qy,qz file); lost: frames lost, from the log's "# lost N frames" lines;
+    resets: "# device reset" lines."""
+
+    def __init__(self, path: Path) -> None:
+        self.full = True
+        try:
+            self._read(path, ORIENTATION_COLUMNS.split(","))
+        except csvio.CsvFormatError as exc:
+            if "expected the header line" not in str(exc) and "no header line" not in str(exc):
+                raise CliError(str(exc)) from None
+            self.full = False
+            try:
+                self._read(path, list(csvio.QUAT_COLUMNS))
+            except csvio.CsvFormatError as exc2:
+                raise CliError(f"{exc2} (or '{ORIENTATION_COLUMNS}', an imuq log)") from None
+        if self.n == 0:
+            raise CliError(f"{path}: no orientation records to play back")
+        self._tf.flush()
+        self._rf.flush()
+        self.t = np.memmap(self._tf, dtype=np.float64, mode="r", shape=(self.n,))
+        rec = np.memmap(self._rf, dtype=RECORD, mode="r", shape=(self.n,))
+        self.q = rec["q"]
+        self.flags: Optional[np.ndarray] = rec["flags"] if self.full else None
+        self.seq: Optional[np.ndarray] = rec["seq"] if self.full else None
+
+    def _read(self, path: Path, columns: List[str]) -> None:
+        self._tf = tempfile.TemporaryFile(prefix="imuq-view-")
+        self._rf = tempfile.TemporaryFile(prefix="imuq-view-")
+        self.n, self.lost, self.resets = 0, 0, 0
+        self._offset = 0.0
+        self._last_raw: Optional[float] = None
+        self._steps: List[np.ndarray] = []  # positive steps before the first reset (up to STEP_SAMPLE of them)
+        self._step: Optional[float] = None
+        reader = csvio.TableReader(path, columns, allow_time_resets="device reset",
+                                   int_columns=[c for c in ("flags", "seq") if c in columns])
+        with reader.items() as items:
+            for item in items:
+                if isinstance(item, csvio.Comment):
+                    words = item.text.split()
+                    if item.text.startswith("lost ") and len(words) > 1 and csvio.is_decimal(words[1]):
+                        self.lost += int(words[1])
+                    elif item.text.startswith("device reset"):
+                        self.resets += 1
+                    continue
+                self._add(item, columns)
+
+    STEP_SAMPLE = 1 << 16
+
+    def _add(self, rows: csvio.Rows, columns: List[str]) -> None:
+        raw = rows.cols["t"]
+        full = np.concatenate(([self._last_raw], raw)) if self._last_raw is not None else raw
+        d = np.diff(full)
+        if self._step is None and sum(len(s) for s in self._steps) < self.STEP_SAMPLE:
+            self._steps.append(d[d > 0][:self.STEP_SAMPLE])
+        add = np.zeros(len(raw))
+        for i in np.flatnonzero(d < 0):
+            if self._step is None:
+                steps = np.concatenate(self._steps) if self._steps else np.zeros(0)
+                self._step = float(np.median(steps)) if len(steps) else 0.0
+            k = int(i) if self._last_raw is not None else int(i) + 1
+            add[k:] += float(full[i] - full[i + 1]) + self._step
+        t = raw + (self._offset + add)
+        self._offset += float(add[-1])
+        self._last_raw = float(raw[-1])
+        rec = np.zeros(len(raw), RECORD)
+        rec["q"] = np.column_stack([rows.cols[c] for c in ("qw", "qx", "qy", "qz")])
+        if "flags" in rows.cols:
+            rec["flags"] = rows.cols["flags"].astype(np.int64)
+            rec["seq"] = rows.cols["seq"].astype(np.int64)
+        self._tf.write(np.ascontiguousarray(t, np.float64).tobytes())
+        self._rf.write(rec.tobytes())
+        self.n += len(raw)
 
 
 def load_track(path: Path) -> Track:
     """An orientation log of `imuq log` (t,qw,qx,qy,qz,flags,seq) or any t,qw,qx,qy,qz CSV (replay, sim, sbc)."""
-    try:
-        data, comments = csvio.read_table(path, ORIENTATION_COLUMNS.split(","), allow_time_resets="device reset")
-        full = True
-    except csvio.CsvFormatError as exc:
-        if "expected the header line" not in str(exc) and "no header line" not in str(exc):
-            raise CliError(str(exc)) from None
-        try:
-            data, comments = csvio.read_table(path, csvio.QUAT_COLUMNS, allow_time_resets="device reset")
-        except csvio.CsvFormatError as exc2:
-            raise CliError(f"{exc2} (or '{ORIENTATION_COLUMNS}', an imuq log)") from None
-        full = False
-    if len(data) == 0:
-        raise CliError(f"{path}: no orientation records to play back")
-    t = data[:, 0].copy()
-    # after a device reset the device's clock starts again: the time axis runs on, one median step later
-    dt = np.diff(t)
-    step = float(np.median(dt[dt > 0])) if np.any(dt > 0) else 0.0
-    for i in np.flatnonzero(dt < 0):
-        t[i + 1:] += t[i] - t[i + 1] + step
-    q = data[:, 1:5].copy()
-    lost = sum(int(c.split()[1]) for c in comments if c.startswith("lost ") and c.split()[1].isdigit())
-    resets = sum(1 for c in comments if c.startswith("device reset"))
-    return Track(t, q, data[:, 5].astype(np.int64) if full else None, data[:, 6].astype(np.int64) if full else None,
-                 lost, resets)
+    return Track(path)
 
 
 class Playback:

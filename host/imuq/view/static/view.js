@@ -8,7 +8,8 @@ THREE.Object3D.DEFAULT_UP.set(0, 0, 1); // z up, as imuq's earth frame
 
 const $ = (id) => document.getElementById(id);
 const view = (window.imuqView = {
-  hello: null, state: null, rendered: null, renders: 0, acks: [], texts: [], connected: false, closed: false,
+  hello: null, state: null, rendered: null, renders: 0, acks: [], errors: [], texts: [], connected: false,
+  closed: false,
 });
 
 // ---- the scene -------------------------------------------------------------------------------------------
@@ -114,7 +115,10 @@ function showCounters(counters) {
 
 function apply(m) {
   const f = m.frame;
-  if (f) {
+  if (f && !f.valid) {  // a zero or non-finite quaternion in the data: nothing to draw, say so
+    for (const id of ["roll", "pitch", "yaw"]) $(id).textContent = "–";
+    $("quat").textContent = "not a rotation: " + f.q.map((v) => (v === null ? "null" : String(v))).join(", ");
+  } else if (f) {
     const [w, x, y, z] = f.q;
     const n = Math.hypot(w, x, y, z) || 1;
     body.quaternion.set(x / n, y / n, z / n, w / n); // three.js order x, y, z, w; body -> earth as imuq's
@@ -161,7 +165,9 @@ function animate() {
 }
 requestAnimationFrame(animate);
 
-const ws = new WebSocket(`ws://${location.host}/ws`);
+// the session's token: the server writes it into the page, which no other origin can read (docs/VIEW.md)
+const token = document.querySelector('meta[name="imuq-token"]').content;
+const ws = new WebSocket(`ws://${location.host}/ws?token=${encodeURIComponent(token)}`);
 const send = (msg) => { if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg)); };
 ws.onopen = () => { view.connected = true; };
 ws.onclose = () => {
@@ -174,6 +180,7 @@ ws.onmessage = (ev) => {
   const m = JSON.parse(ev.data);
   if (m.type === "hello") onHello(m);
   else if (m.type === "state") { view.state = m; pending = m; }
+  else if (m.type === "error") { view.errors.push(m.error); $("cal-result").textContent = "refused: " + m.error; }
   else if (m.type === "ack") { view.acks.push(m); $("cal-result").textContent = `${m.cmd}: ${m.result}`; }
   else if (m.type === "text") {
     view.texts.push(m.text);
