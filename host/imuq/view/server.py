@@ -170,11 +170,15 @@ def make_app(hub: Hub, source: Source, access: Access) -> web.Application:
                 q.put_nowait(hub.last[kind])
         hub.queues.add(q)
 
+        unsent_errors = [0]  # errors queued for this page and not yet sent
+
         async def sender() -> None:
             while True:
                 msg = await q.get()
                 if msg is None or ws.closed:
                     break
+                if msg.get("type") == "error":
+                    unsent_errors[0] -= 1
                 await ws.send_str(dumps(msg))
             await ws.close()
 
@@ -188,9 +192,10 @@ def make_app(hub: Hub, source: Source, access: Access) -> web.Application:
                         raise BadCommand("a command is a JSON text message, not binary")
                     source.command(parse(m.data, mode))
                 except BadCommand as exc:
-                    if q.qsize() > CLIENT_BACKLOG:  # a page sending faster than it reads its answers: closed
+                    if unsent_errors[0] >= CLIENT_BACKLOG:  # a page sending faster than it reads its answers
                         await ws.close(code=1008, message=b"too many bad messages unread")
                         break
+                    unsent_errors[0] += 1
                     q.put_nowait({"type": "error", "error": str(exc)})
         finally:
             hub.queues.discard(q)
