@@ -3,10 +3,13 @@ WebSocket per page carrying JSON messages both ways (docs/VIEW.md)."""
 from __future__ import annotations
 
 import asyncio
+import base64
+import hashlib
 import hmac
 import ipaddress
 import json
 import math
+import re
 import secrets
 import sys
 from pathlib import Path
@@ -65,9 +68,15 @@ class Hub:
 Source = Union[LiveSource, Playback]
 TOKEN_PLACEHOLDER = '<meta name="imuq-token" content="">'
 SECURITY_HEADERS = {"Cache-Control": "no-store", "X-Frame-Options": "DENY", "X-Content-Type-Options": "nosniff",
-                    "Referrer-Policy": "no-referrer",
-                    "Content-Security-Policy": "default-src 'self'; connect-src 'self'; frame-ancestors 'none'; "
-                                               "object-src 'none'; base-uri 'none'"}
+                    "Referrer-Policy": "no-referrer"}
+
+
+def content_security_policy(page: str) -> str:
+    """The page's own files only, its inline import map by hash, never inside another page's frame."""
+    hashes = " ".join(f"'sha256-{base64.b64encode(hashlib.sha256(m.encode()).digest()).decode()}'"
+                      for m in re.findall(r"<script[^>]*>(.*?)</script>", page, re.S) if m.strip())
+    return (f"default-src 'self'; script-src 'self' {hashes}; connect-src 'self'; frame-ancestors 'none'; "
+            f"object-src 'none'; base-uri 'none'; form-action 'none'")
 
 
 def _clean(v: Any) -> Any:
@@ -142,6 +151,7 @@ def make_app(hub: Hub, source: Source, access: Access) -> web.Application:
     if TOKEN_PLACEHOLDER not in page:
         raise RuntimeError("index.html has no token placeholder")
     mode = "live" if isinstance(source, LiveSource) else "file"
+    headers = dict(SECURITY_HEADERS, **{"Content-Security-Policy": content_security_policy(page)})
 
     @web.middleware
     async def guard(request: web.Request, handler: Callable[[web.Request], Any]) -> web.StreamResponse:
@@ -149,7 +159,7 @@ def make_app(hub: Hub, source: Source, access: Access) -> web.Application:
             return web.Response(status=421, text="imuq view: this server does not serve that host name\n")
         resp = await handler(request)
         if not isinstance(resp, web.WebSocketResponse):
-            for k, v in SECURITY_HEADERS.items():
+            for k, v in headers.items():
                 resp.headers.setdefault(k, v)
         return resp
 
