@@ -11,6 +11,7 @@ import sys
 from typing import NoReturn, Optional, Sequence
 
 from . import __version__, commands
+from .devtext import clean
 from .errors import INTERNAL_ERROR, WRITE_ERRNOS, WRITE_FAILED, CliError, OutputError
 
 
@@ -79,8 +80,8 @@ def _run(argv: Optional[Sequence[str]]) -> int:
         if finish is not None:
             finish(args)
         return int(func(args) or 0)
-    except CliError as exc:
-        print(f"imuq {args.command}: error: {exc}", file=sys.stderr)
+    except CliError as exc:  # (its text may quote a file or a device: controls escaped, one line)
+        print(f"imuq {args.command}: error: {clean(str(exc), limit=2000)}", file=sys.stderr)
         return exc.status
     except KeyboardInterrupt:
         return 130

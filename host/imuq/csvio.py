@@ -31,6 +31,7 @@ from typing import (Callable, Dict, Generator, Iterable, Iterator, List, Optiona
 import numpy as np
 from numpy.typing import NDArray
 
+from .devtext import clean
 from .errors import WRITE_ERRNOS, OutputError
 
 # pyarrow: the fast CSV parser and float formatter, imported on first use (start-up time of the commands that do
@@ -764,12 +765,18 @@ def format_float_rows(t: np.ndarray, values: np.ndarray) -> bytes:
     return "".join(row_fmt % tuple(r) for r in np.column_stack([t, values]).tolist()).encode()
 
 
+def comment_line(text: str) -> str:
+    """The one writer of a '#' comment line: one line whatever text holds (line breaks become spaces, other
+    control characters are escaped: devtext.clean), so a comment can never forge a data row or a header."""
+    return "# " + clean(" ".join(str(text).splitlines()), limit=MAX_COMMENT_CHARS) + "\n"
+
+
+MAX_COMMENT_CHARS = 4096
+
+
 def comment_lines(comments: Optional[Sequence[str]]) -> str:
-    out = []
-    for c in comments or ():
-        for cl in str(c).splitlines() or [""]:
-            out.append(f"# {cl}\n")
-    return "".join(out)
+    """Comment lines: one per line of each comment (comment_line)."""
+    return "".join(comment_line(cl) for c in comments or () for cl in (str(c).splitlines() or [""]))
 
 
 def _check(name: str, a: np.ndarray, width: int, n: int) -> None:

@@ -7,7 +7,7 @@ import stat
 from pathlib import Path
 from typing import Optional, Tuple
 
-from . import convention
+from . import convention, csvio
 from . import protocol as P
 from .errors import CliError, OutputError
 from .session import LinkLost, Reconnected
@@ -68,6 +68,10 @@ class _Writer:
 
     def line(self, text: str) -> None:
         self.write_lines(text + "\n", 1)
+
+    def comment(self, text: str) -> None:
+        """A '# ' line through the one comment writer (csvio.comment_line: one line, controls escaped)."""
+        self.write_lines(csvio.comment_line(text), 1)
 
     def write_lines(self, text: str, count: int) -> None:
         """count whole lines (text ends with a newline) in one write: all of them or none stay in the file."""
@@ -131,24 +135,23 @@ class FlightLog:
             if w is None:
                 continue
             if w.size:  # --append to a log: a new session, whose device time starts again for the readers
-                w.line(f"# appended: imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
-                w.line(f"# device reset: hello: {hello.describe()}" if hello else "# device reset: hello: none")
+                w.comment(f"appended: imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
+                w.comment(f"device reset: hello: {hello.describe()}" if hello else "device reset: hello: none")
                 continue
-            w.line(f"# imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
-            w.line(f"# hello: {hello.describe()}" if hello else "# hello: none received")
+            w.comment(f"imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
+            w.comment(f"hello: {hello.describe()}" if hello else "hello: none received")
             if w is self.out:
-                w.line(f"# {convention.comment(self.frame)}")
+                w.comment(convention.comment(self.frame))
             if w is self.raw:
-                w.line("# raw_* are the sensor's int16 counts (bit-exact replay); t,g*,a* in s, rad/s, m/s^2 "
-                       "from the datasheet sensitivities")
+                w.comment("raw_* are the sensor's int16 counts (bit-exact replay); t,g*,a* in s, rad/s, m/s^2 "
+                          "from the datasheet sensitivities")
             w.line(cols)
 
     def comment(self, text: str) -> None:
-        """A '# ' line in both files (one line: line breaks in text become spaces)."""
-        line = "# " + " ".join(text.splitlines())
+        """A '# ' line in both files (csvio.comment_line: one line, control characters escaped)."""
         for w in (self.out, self.raw):
             if w is not None:
-                w.line(line)
+                w.comment(text)
 
     def add(self, ev: object) -> None:
         if not self._started:

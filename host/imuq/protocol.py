@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import ClassVar, Dict, Iterable, List, Optional, Tuple, Type, Union
 
+from .devtext import clean
+
 PROTOCOL_VERSION = 2  # 2: STATUS carries the device's loss counters (bytes 32..55)
 CRC_INIT = 0xFFFF
 CRC_POLY = 0x1021
@@ -282,7 +284,8 @@ class Hello:
         blen = v[12]
         if blen > BOARD_NAME_MAX or 16 + blen > len(p):
             raise PayloadError(f"HELLO board name length {blen} does not fit")
-        return cls(*v[:12], board=bytes(p[16:16 + blen]).decode("latin-1"))
+        # the board name is data: control characters escaped (devtext), so it cannot forge a log line or a terminal
+        return cls(*v[:12], board=clean(bytes(p[16:16 + blen]).decode("latin-1")))
 
     @property
     def fw_version(self) -> str:
@@ -439,7 +442,7 @@ class Text:
 
     @classmethod
     def unpack(cls, p: bytes) -> "Text":
-        return cls(bytes(p).decode("utf-8", errors="replace"))
+        return cls(clean(bytes(p).decode("utf-8", errors="replace")))  # data: controls escaped (devtext)
 
 
 @dataclass
