@@ -7,7 +7,11 @@ converts. Angular rates are the mean body rate between consecutive orientations 
 rotation vector of q_prev^-1 q / dt), in FRD; 0 for the first orientation after a start or a device reset."""
 from __future__ import annotations
 
+import errno
 import math
+import socket
+import sys
+import time
 from typing import Any, Optional, Sequence, Tuple
 
 from .errors import CliError
@@ -67,7 +71,7 @@ class MavlinkOut:
     wants a component that is not a flight controller to say (ground stations then show no vehicle for it)."""
 
     def __init__(self, url: str, sysid: int = 1, compid: Optional[int] = None, role: str = "vehicle",
-                 baud: int = 57600, connection: Any = None) -> None:
+                 baud: int = 57600, connection: Any = None, reconnect: bool = False) -> None:
         from pymavlink.dialects.v20 import common as mav2
 
         if role not in ROLES:
@@ -80,9 +84,18 @@ class MavlinkOut:
         else:
             self.mav_type, self.autopilot = mav2.MAV_TYPE_ONBOARD_CONTROLLER, mav2.MAV_AUTOPILOT_INVALID
             compid = mav2.MAV_COMP_ID_IMU if compid is None else compid
+        self.baud = baud
+        self.reconnect = reconnect
         self.conn = connection if connection is not None else open_link(url, baud)
-        # MAVLink 2 framing whatever pymavlink's process-wide dialect (mavutil picks v1 unless $MAVLINK20)
-        self.mav = mav2.MAVLink(self.conn, srcSystem=sysid, srcComponent=compid)
+        self.tcp = url.startswith("tcp:") and connection is None  # a peer that can go away
+        self.down_since: Optional[float] = None  # the TCP peer went away (with reconnect: until it is back)
+        self.dropped = 0                          # messages not sent while it was away
+        self.reconnections = 0
+        self._next_try = 0.0
+        # MAVLink 2 framing whatever pymavlink's process-wide dialect (mavutil picks v1 unless $MAVLINK20); the
+        # bytes go through _write, which notices a TCP peer that went away (pymavlink's own write prints a line per
+        # message and carries on)
+        self.mav = mav2.MAVLink(_Sink(self), srcSystem=sysid, srcComponent=compid)
         self.calibrating = False
         self.heartbeats = 0
         self.attitudes = 0
@@ -118,10 +131,102 @@ class MavlinkOut:
         self.mav.attitude_quaternion_send(ms, q[0], q[1], q[2], q[3], *rates, [1.0, 0.0, 0.0, 0.0])
         self.attitudes += 1
 
+    def _write(self, buf: bytes) -> None:
+        if not self.tcp:
+            self.conn.write(buf)
+            return
+        if self.down_since is not None and not self._try_reconnect():
+            self.dropped += 1
+            return
+        sock = self.conn.port
+        try:
+            if sock.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT) == b"":
+                raise ConnectionResetError(errno.ECONNRESET, "closed by the ground station")
+        except BlockingIOError:
+            pass  # open, nothing to read: the usual case
+        except OSError as exc:
+            self._gone(exc)
+            return
+        try:
+            sock.sendall(buf)
+        except OSError as exc:
+            self._gone(exc)
+
+    def _gone(self, exc: OSError) -> None:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        self.dropped += 1
+        if not self.reconnect:
+            raise MavlinkPeerGone(f"MAVLink output {self.url}: the ground station closed the connection "
+                                  f"({reason}); {self.attitudes} attitudes sent (--reconnect waits for it)")
+        if self.down_since is None:
+            self.down_since = time.monotonic()
+            self._next_try = self.down_since + 1.0
+            print(f"imuq: MAVLink output {self.url}: the ground station went away ({reason}); reconnecting",
+                  file=sys.stderr, flush=True)
+        try:
+            self.conn.close()
+        except OSError:
+            pass
+
+    def _try_reconnect(self) -> bool:
+        now = time.monotonic()
+        if now < self._next_try:
+            return False
+        self._next_try = now + 1.0
+        try:
+            self.conn = open_link(self.url, self.baud)
+        except CliError:
+            return False
+        assert self.down_since is not None
+        self.reconnections += 1
+        print(f"imuq: MAVLink output {self.url}: back after {now - self.down_since:.1f} s "
+              f"({self.dropped} messages not sent while away)", file=sys.stderr, flush=True)
+        self.down_since = None
+        self._next_heartbeat_us = None  # a HEARTBEAT first, as at the start
+        return True
+
     def close(self) -> None:
         close = getattr(self.conn, "close", None)
         if close is not None:
-            close()
+            try:
+                close()
+            except OSError:
+                pass
+
+
+class MavlinkPeerGone(CliError):
+    """The TCP ground station closed the connection (status 3, as a dead device link)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, status=3)
+
+
+class _Sink:
+    """The file pymavlink's MAVLink object writes to: MavlinkOut._write."""
+
+    def __init__(self, out: MavlinkOut) -> None:
+        self.out = out
+
+    def write(self, buf: bytes) -> None:
+        self.out._write(bytes(buf))
+
+
+def check_url(url: str) -> None:
+    """udpout/udpin/udp/udpbcast/tcp/tcpin:HOST:PORT with PORT 1..65535 and a HOST that resolves (CliError, one
+    line, before anything is sent); serial devices are left to pyserial."""
+    kind, _, rest = url.partition(":")
+    if kind not in ("udpout", "udpin", "udp", "udpbcast", "tcp", "tcpin"):
+        return
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host:
+        raise CliError(f"MAVLink output {url!r}: give {kind}:HOST:PORT")
+    if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
+        raise CliError(f"MAVLink output {url!r}: the port must be a number 1..65535, got {port!r}")
+    try:
+        socket.getaddrinfo(host, int(port), socket.AF_INET, 0)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise CliError(f"MAVLink output {url!r}: host {host!r} does not resolve to an IPv4 address "
+                       f"({getattr(exc, 'strerror', None) or exc})") from None
 
 
 def open_link(url: str, baud: int = 57600) -> Any:
@@ -133,6 +238,7 @@ def open_link(url: str, baud: int = 57600) -> Any:
     if not url.startswith(kinds) and not url.startswith("/dev/") and not url.upper().startswith("COM"):
         raise CliError(f"MAVLink output {url!r}: use udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT, "
                        f"tcpin:HOST:PORT or a serial device (e.g. {DEFAULT_OUT})")
+    check_url(url)
     try:
         return mavutil.mavlink_connection(url, baud=baud, autoreconnect=False, retries=0)
     except Exception as exc:  # pymavlink raises socket, serial and plain Exceptions alike: all one line here

@@ -104,3 +104,80 @@ def test_clean_escapes_controls_and_bounds_length() -> None:
     assert clean("a\x1b[31mb\x00\x7f\x9b") == "a\\x1b[31mb\\x00\\x7f\\x9b"
     assert clean("\u202e\u200b\u2028\ud800") == "\\u202e\\u200b\\u2028\\ud800"
     assert clean("y" * 1000, limit=10) == "y" * 10 + "...(+990)"
+
+
+class GroundStation:
+    """A TCP ground station (imuq mavlink --out tcp:... connects to it) that reads `keep` bytes of each connection
+    and then closes it; `accepts` connections in all."""
+
+    def __init__(self, keep: int, accepts: int = 1) -> None:
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(2)
+        self.port = self.sock.getsockname()[1]
+        self.keep, self.accepts = keep, accepts
+        self.got: List[int] = []
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        for _ in range(self.accepts):
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            n = 0
+            with conn:
+                while n < self.keep:
+                    b = conn.recv(4096)
+                    if not b:
+                        break
+                    n += len(b)
+            self.got.append(n)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def test_mavlink_ends_with_one_line_when_the_tcp_ground_station_goes_away() -> None:
+    """Row 10: 549 'Connection reset' lines, kept running, exit 0."""
+    from devemu import DeviceEmulator
+    gcs = GroundStation(keep=2000)
+    try:
+        with DeviceEmulator(rate_hz=200, transport="tcp", close_after=3000) as emu:
+            r = imuq("mavlink", emu.path, "--out", f"tcp:127.0.0.1:{gcs.port}", "--timeout", "3", timeout=60)
+    finally:
+        gcs.close()
+    err = r.stderr.decode()
+    assert r.returncode == 3, err
+    assert "Connection reset" not in r.stdout.decode() + err and "EOF on TCP" not in r.stdout.decode()
+    lines = [ln for ln in err.splitlines() if "error" in ln]
+    assert len(lines) == 1 and "the ground station closed the connection" in lines[0], err
+    assert gcs.got and gcs.got[0] >= 2000
+
+
+def test_mavlink_reconnect_waits_for_the_ground_station() -> None:
+    from devemu import DeviceEmulator
+    gcs = GroundStation(keep=2000, accepts=2)
+    try:
+        with DeviceEmulator(rate_hz=200, transport="tcp") as emu:
+            r = imuq("mavlink", emu.path, "--out", f"tcp:127.0.0.1:{gcs.port}", "--timeout", "3", "--reconnect",
+                     "--duration", "5", timeout=60)
+    finally:
+        gcs.close()
+    err = r.stderr.decode()
+    assert err.count("the ground station went away") >= 1 and "back after" in err, err
+    assert r.returncode == 0 and len(gcs.got) == 2 and "messages not sent while the ground station was away" in err
+    assert "Connection reset" not in r.stdout.decode() + err
+
+
+@pytest.mark.parametrize("out,what", [("udpout:127.0.0.1:99999", "the port must be a number 1..65535"),
+                                      ("udpout:127.0.0.1:0", "the port must be a number 1..65535"),
+                                      ("udpout:127.0.0.1:1_000", "the port must be a number 1..65535"),
+                                      ("tcp:127.0.0.1", "give tcp:HOST:PORT"),
+                                      ("udpout:no-such-host.invalid:14550", "does not resolve")])
+def test_mavlink_outputs_are_checked_before_sending(out: str, what: str) -> None:
+    """Row 10: udpout:...:99999 was an internal error (rc 70); an unresolvable host rc 0 at 6 Hz."""
+    r = imuq("mavlink", "loop://", "--out", out, "--timeout", "1", timeout=30)
+    err = r.stderr.decode()
+    assert r.returncode == 2 and err.count("\n") == 1 and what in err, err

@@ -46,13 +46,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"(default {DEFAULT_OUT}: where QGroundControl listens)")
     add_mavlink_args(p, "--out")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
-    p.add_argument("--reconnect", action="store_true", help="reopen the port when the link dies")
+    p.add_argument("--reconnect", action="store_true",
+                   help="reopen the port when the link dies, and a tcp: output when the ground station goes away "
+                        "(without it, either ends the command: one line, status 3)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
-    out = MavlinkOut(args.out, sysid=args.sysid, compid=args.compid, role=args.role, baud=args.mavlink_baud)
+    out = MavlinkOut(args.out, sysid=args.sysid, compid=args.compid, role=args.role, baud=args.mavlink_baud,
+                     reconnect=args.reconnect)
     try:
         with Session(args.port, baud=args.baud, reconnect=args.reconnect) as sess:
             unwrap = Unwrapper()
@@ -76,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
                 pass
             n_ori = sess.rx.stats.by_type.get("orientation", 0)
             print(f"imuq mavlink: {summary_line(sess.rx, n_ori, time.monotonic() - t0, sess.reconnects)}; sent "
-                  f"{out.attitudes} ATTITUDE + ATTITUDE_QUATERNION and {out.heartbeats} HEARTBEAT", file=sys.stderr)
+                  f"{out.attitudes} ATTITUDE + ATTITUDE_QUATERNION and {out.heartbeats} HEARTBEAT"
+                  + (f"; {out.dropped} messages not sent while the ground station was away" if out.dropped else ""),
+                  file=sys.stderr)
     finally:
         out.close()
     return 0
