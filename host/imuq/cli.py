@@ -7,12 +7,13 @@ import argparse
 import importlib
 import os
 import pkgutil
+import signal
 import sys
 from typing import NoReturn, Optional, Sequence
 
 from . import __version__, commands
 from .devtext import clean
-from .errors import INTERNAL_ERROR, WRITE_ERRNOS, WRITE_FAILED, CliError, OutputError
+from .errors import INTERNAL_ERROR, WRITE_ERRNOS, WRITE_FAILED, CliError, OutputError, Terminated
 
 
 class Parser(argparse.ArgumentParser):
@@ -52,7 +53,22 @@ def _complete(parser: argparse.ArgumentParser) -> None:
         argcomplete.autocomplete(parser)
 
 
+def _terminate_as_interrupt() -> None:
+    """SIGTERM and SIGHUP raise Terminated in the main thread, so they unwind as SIGINT does: every `with` closes
+    its output (no temporary file stays behind) and a log is closed whole. A signal already ignored (nohup) stays
+    ignored."""
+    def handler(signum: int, _frame: object) -> None:
+        raise Terminated(signum)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None and signal.getsignal(sig) == signal.SIG_DFL:
+            try:
+                signal.signal(sig, handler)
+            except (ValueError, OSError):  # not the main thread (imuq.cli.main called from a thread)
+                pass
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    _terminate_as_interrupt()
     try:
         status = _run(argv)
         sys.stdout.flush()  # inside the try: output still buffered can meet a closed pipe too
@@ -83,6 +99,8 @@ def _run(argv: Optional[Sequence[str]]) -> int:
     except CliError as exc:  # (its text may quote a file or a device: controls escaped, one line)
         print(f"imuq {args.command}: error: {clean(str(exc), limit=2000)}", file=sys.stderr)
         return exc.status
+    except Terminated as exc:
+        return 128 + exc.signum
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:

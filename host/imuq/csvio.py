@@ -20,6 +20,7 @@ import gzip
 import io
 import os
 import queue
+import re
 import stat
 import tempfile
 import threading
@@ -114,7 +115,7 @@ def open_binary(path: PathLike) -> Tuple[io.BufferedIOBase, Callable[[], int], i
     consumed so far, the file's size). CsvFormatError if it cannot be opened."""
     name = os.fspath(path)
     try:
-        raw = open(name, "rb")
+        raw = _open_once(name)
     except IsADirectoryError:
         raise CsvFormatError(f"{name}: is a directory, not a file") from None
     except OSError as exc:
@@ -128,6 +129,46 @@ def open_binary(path: PathLike) -> Tuple[io.BufferedIOBase, Callable[[], int], i
     if magic == GZIP_MAGIC:
         return gzip.GzipFile(fileobj=raw, mode="rb"), raw.tell, size  # type: ignore[return-value]
     return raw, raw.tell, size
+
+
+# A pipe or FIFO (`<(zcat imu.csv.gz)`, mkfifo, /dev/stdin from a pipe) can be read only once, and the tools read
+# their inputs more than once (the comment and header pre-scans, then the data): its bytes are copied once into an
+# unnamed temporary file (on disk: memory does not grow), which every later open of the same pipe reads again. The
+# copy refuses a line longer than MAX_LINE_BYTES as it goes (an endless stream without newlines stops there).
+_SPOOLED: Dict[Tuple[int, int], int] = {}  # (st_dev, st_ino) of a pipe -> descriptor of its copy (process-wide)
+
+
+def _open_once(name: str) -> io.BufferedReader:
+    st = os.stat(name)
+    if not stat.S_ISFIFO(st.st_mode) and not stat.S_ISSOCK(st.st_mode):
+        return open(name, "rb")
+    key = (st.st_dev, st.st_ino)
+    if key not in _SPOOLED:
+        copy = tempfile.TemporaryFile(prefix="imuq-pipe-")
+        with open(name, "rb", buffering=0) as src:
+            since_newline, lineno, first = 0, 1, b""
+            while True:
+                block = src.read(1 << 20)
+                if not block:
+                    break
+                if len(first) < 2:
+                    first += block[:2 - len(first)]
+                copy.write(block)
+                if first[:2] == GZIP_MAGIC:
+                    continue  # compressed: the reader checks its lines after decompression
+                k = block.rfind(b"\n")
+                since_newline = len(block) - k - 1 if k >= 0 else since_newline + len(block)
+                lineno += block.count(b"\n")
+                if since_newline > MAX_LINE_BYTES:
+                    copy.close()
+                    raise CsvFormatError(f"{name}:{lineno}: a line longer than {MAX_LINE_BYTES} bytes: not a CSV "
+                                         f"file")
+        copy.flush()
+        _SPOOLED[key] = os.dup(copy.fileno())
+        copy.close()
+    fd = os.dup(_SPOOLED[key])
+    os.lseek(fd, 0, os.SEEK_SET)
+    return os.fdopen(fd, "rb")
 
 
 class TableReader:
@@ -417,7 +458,7 @@ class TableReader:
             for c, i in zip(self.columns, self._index):
                 p = parts[i].strip()
                 try:
-                    row.append(int(p) if c in self.int_columns else float(p))
+                    row.append(parse_int(p) if c in self.int_columns else parse_float(p))
                 except ValueError:
                     what = "an integer" if c in self.int_columns else "a number"
                     raise CsvFormatError(f"{self.name}:{ln}: not {what}: {c}='{p[:30]}' in '{s[:60]}'") from None
@@ -436,6 +477,13 @@ class TableReader:
         if bad.any():
             i = int(np.argmax(bad))
             raise CsvFormatError(f"{self.name}:{rows.lineno + i}: time {c}={t[i]} is not finite")
+        limit = MAX_TIME_US if t.dtype.kind == "i" or c.endswith("_us") else MAX_TIME_S
+        far = np.abs(t) > limit
+        if far.any():
+            i = int(np.argmax(far))
+            unit = "us" if limit == MAX_TIME_US else "s"
+            raise CsvFormatError(f"{self.name}:{rows.lineno + i}: time {c}={t[i]:g} is outside the range of "
+                                 f"times (at most {limit:g} {unit} from 0)")
         if not self.strict_time:
             return
         step = np.diff(t)
@@ -455,6 +503,31 @@ class TableReader:
                                  f"the time column must increase")
         self._last_t = t[-1]
         self._last_t_line = rows.lineno + len(t) - 1
+
+
+# The one number rule of every file the host reads: ASCII decimal (sign, digits, point, exponent) or nan/inf
+# words (the time column must be finite), as pyarrow's parser takes them; no '1_000', no other scripts' digits, no
+# hex (Python's float()/int() take all three). Times are within MAX_TIME_S of 0 (31 years: microseconds stay exact
+# in a float64), microsecond columns within MAX_TIME_US.
+_FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
+                    re.IGNORECASE | re.ASCII)
+_INT = re.compile(r"[+-]?[0-9]+", re.ASCII)
+MAX_TIME_S = 1e9
+MAX_TIME_US = 10 ** 15
+
+
+def parse_float(text: str) -> float:
+    """text (no blanks around it) as a number by the rule above; ValueError otherwise."""
+    if not _FLOAT.fullmatch(text):
+        raise ValueError(f"not a number: {text!r}")
+    return float(text)
+
+
+def parse_int(text: str) -> int:
+    """text as a decimal integer in ASCII digits; ValueError otherwise."""
+    if not _INT.fullmatch(text):
+        raise ValueError(f"not an integer: {text!r}")
+    return int(text)
 
 
 PREFETCH = 2  # parsed items read ahead by a thread (0: none)
@@ -480,22 +553,34 @@ def _num(v: object) -> str:
     return f"{v:.6f}" if isinstance(v, (float, np.floating)) else str(v)
 
 
-def leading_comments(path: PathLike, max_lines: int = 1000) -> List[str]:
-    """The '#' comment lines before a file's header (where the tools write what a file is: its frame, its
-    source), read without reading the rest."""
+def leading_lines(path: PathLike, max_lines: int = 1000) -> Tuple[List[str], Optional[str]]:
+    """(the '#' comment lines before a file's header -- where the tools write what a file is: its frame, its source
+    --, the header line or None), read without reading the rest: at most max_lines lines of at most MAX_LINE_BYTES
+    each (a file without newlines is refused at that length, not read whole)."""
     fh, _, _ = open_binary(path)
     out: List[str] = []
     try:
         with fh:
-            for i, raw in enumerate(fh):
+            for i in range(max_lines):
+                raw = fh.readline(MAX_LINE_BYTES + 1)
+                if not raw:
+                    break
+                if len(raw) > MAX_LINE_BYTES:
+                    raise CsvFormatError(f"{os.fspath(path)}:{i + 1}: a line longer than {MAX_LINE_BYTES} bytes: "
+                                         f"not a CSV file")
                 s = _text(raw.lstrip(BOM) if i == 0 else raw).strip()
                 if s.startswith("#"):
                     out.append(s[1:].strip())
-                elif s or i >= max_lines:
-                    break
+                elif s:
+                    return out, s
     except (OSError, EOFError, gzip.BadGzipFile) as exc:
         raise CsvFormatError(f"{os.fspath(path)}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
-    return out
+    return out, None
+
+
+def leading_comments(path: PathLike, max_lines: int = 1000) -> List[str]:
+    """The '#' comment lines before a file's header (leading_lines)."""
+    return leading_lines(path, max_lines)[0]
 
 
 def read_columns(path: PathLike, columns: Sequence[str], **kwargs: object) -> Tuple[Dict[str, np.ndarray], List[str]]:
@@ -562,7 +647,8 @@ class _Committed:
 class OutputFile(_Committed):
     """An output written completely or not at all: data goes to a temporary file in the target's folder, renamed
     onto the target by commit() (close() without commit removes it). A target that exists and is not a regular
-    file (/dev/null, a FIFO, a terminal) is written directly. Files get the usual permissions (0666 & ~umask)."""
+    file (/dev/null, a FIFO, a terminal) is written directly. New files get the usual permissions (0666 & ~umask),
+    a replaced file's permissions are kept."""
 
     def __init__(self, path: PathLike) -> None:
         self.path = Path(os.fspath(path))
@@ -580,7 +666,9 @@ class OutputFile(_Committed):
             else:
                 folder = self.path.parent if str(self.path.parent) else Path(".")
                 self.fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
-                os.fchmod(self.fd, 0o666 & ~_umask())
+                # a file replaced (--force) keeps its permissions (a 0600 log stays 0600); a new one gets the
+                # usual 0666 & ~umask
+                os.fchmod(self.fd, stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask())
         except OSError as exc:
             raise OutputError(exc.errno, f"cannot write {self.path}: {exc.strerror or exc}") from None
 

@@ -27,3 +27,11 @@ class OutputError(OSError):
 
     def __str__(self) -> str:
         return str(self.strerror)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP: unwinds as Ctrl-C does (outputs closed, temporary files removed); status 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum

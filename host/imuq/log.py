@@ -110,9 +110,11 @@ class FlightLog:
         self.raw_path = raw_path_for(self.path) if raw else None
         self.out = _Writer(self.path, append)
         self.raw = _Writer(self.raw_path, append) if self.raw_path else None
-        for w in (self.out, self.raw):
+        for w, cols in ((self.out, ORIENTATION_COLUMNS), (self.raw, RAW_COLUMNS)):
             if w is not None:
                 w.probe()  # an unwritable path fails before the link is opened
+                if append:
+                    self._check_append(w.path, cols)
         self.records = 0
         self.raw_records = 0
         self.hello: Optional[P.Hello] = None
@@ -120,6 +122,29 @@ class FlightLog:
         self._t_raw = Unwrapper()
         self._started = False
         self._losses: Optional[Tuple[int, ...]] = None  # the device's loss counters last written
+
+    def _check_append(self, path: Path, cols: str) -> None:
+        """--append adds to a log of the same kind only: the same header (an IMU CSV or a raw log would no longer
+        read back) and the same frame convention."""
+        try:
+            st = os.stat(path)
+        except OSError:
+            return  # a new file
+        if not stat.S_ISREG(st.st_mode) or st.st_size == 0:
+            return
+        try:
+            comments, header = csvio.leading_lines(path)
+        except csvio.CsvFormatError as exc:
+            raise CliError(f"--append: {exc}") from None
+        names = [c.strip() for c in header.split(",")] if header is not None else None
+        if names is None:
+            return  # comments only: a log whose link never delivered a row
+        if names != cols.split(","):
+            raise CliError(f"--append: {path} is not an imuq flight log of this kind (its header is "
+                           f"'{header[:60]}', expected '{cols}'): appending would mix row kinds; choose another file")
+        if cols == ORIENTATION_COLUMNS and convention.frame_of(comments) != self.frame:
+            raise CliError(f"--append: {path} holds {convention.frame_of(comments).upper()} orientations, this log "
+                           f"writes {self.frame.upper()} (--frame {convention.frame_of(comments)})")
 
     @property
     def started(self) -> bool:

@@ -614,6 +614,8 @@ class ReceiverStats:
     resets: int = 0         # boot HELLOs after the first frame
     malformed: int = 0      # CRC ok but payload too short for its type
     unknown: int = 0        # CRC ok but unknown frame type
+    echoes: int = 0         # frames of a host command type (>= 0x80): the host hearing itself (loop://, a loop-back
+                            # cable), not counted in frames
     by_type: Dict[str, int] = field(default_factory=dict)
 
 
@@ -643,6 +645,9 @@ class Receiver:
 
     def _frame(self, frame: Frame, events: List[Event]) -> None:
         st = self.stats
+        if frame.type >= 0x80:  # a command: what the host sent, heard back; no device sends one
+            st.echoes += 1
+            return
         st.frames += 1
         try:
             msg = parse_frame(frame)

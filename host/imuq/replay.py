@@ -212,22 +212,13 @@ class DeviceSegment:
 
 
 def is_raw_log(path: PathLike) -> bool:
-    """True for an `imuq log --raw` file (its header names the raw count columns); plain or gzip."""
+    """True for an `imuq log --raw` file (its header names the raw count columns); plain or gzip. Reads at most
+    10,000 lines of at most csvio.MAX_LINE_BYTES (a file without newlines is not read whole)."""
     try:
-        fh, _, _ = csvio.open_binary(path)
+        _, header = csvio.leading_lines(path, max_lines=10000)
     except csvio.CsvFormatError:
-        return False
-    try:
-        with fh:
-            for i, line in enumerate(fh):
-                if i > 10000:
-                    return False
-                s = line.strip().lstrip(csvio.BOM).decode("utf-8", errors="replace")
-                if s and not s.startswith("#"):
-                    return all(c in [x.strip() for x in s.split(",")] for c in RAW_LOG_COUNTS)
-    except (OSError, EOFError):
-        return False
-    return False
+        return False  # the reader that follows says what is wrong
+    return header is not None and all(c in [x.strip() for x in header.split(",")] for c in RAW_LOG_COUNTS)
 
 
 def _hello_fields(text: str) -> Dict[str, str]:
@@ -254,7 +245,7 @@ def scan_raw_log(path: PathLike) -> List[DeviceSegment]:
             segs[-1].texts.append(text[len("device:"):].strip())
         elif text.startswith("link") and "lost" in text:
             segs[-1].link_losses += 1
-        elif m := re.match(r"lost (\d+) frames", text):
+        elif m := re.match(r"lost ([0-9]+) frames", text):
             segs[-1].frames_lost += int(m.group(1))
     return segs
 

@@ -141,6 +141,9 @@ class Session:
         if self._tap is not None:
             self._tap += data
         events = self.rx.feed(data)
+        if self.rx.stats.echoes and self.rx.stats.frames == 0:
+            raise ProtocolMismatch(f"{self.url} sends back the host's own commands and no device frame: a loop-back "
+                                   f"(loop://, TX wired to RX), not a device")
         if self._check_mismatch and self.rx.link.frames == 0:
             if len(self._sample) < 512:
                 self._sample += data[:512 - len(self._sample)]

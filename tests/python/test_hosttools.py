@@ -265,8 +265,8 @@ def test_send_argument_errors() -> None:
     assert r.returncode == 2 and "HZ must be an integer" in r.stderr
     r = imuq("send", "loop://", "frames", "orientation,bogus")
     assert r.returncode == 2 and "unknown frame kind" in r.stderr
-    r = imuq("send", "loop://", "start")  # loop:// echoes our own command back: not an ACK
-    assert r.returncode == 2 and "no acknowledgement" in r.stderr
+    r = imuq("send", "loop://", "start")  # loop:// echoes our own command back: the host hearing itself
+    assert r.returncode == 4 and "sends back the host's own commands" in r.stderr
 
 
 # ---- transport errors --------------------------------------------------------------------------------------

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         sess = Session(args.port, baud=args.baud, reconnect=args.reconnect)
         sess.wait_hello(timeout=min(2.0 if args.raw else 1.0, args.timeout))
-        if sess.rx.link.frames:  # the link delivered a valid frame: now the files may be opened
+        if sess.rx.stats.frames:  # the link delivered a valid device frame (no echo): now the files may be opened
             flight.start(sess.rx.hello, args.port)
         last = 0.0
         for ev in sess.events(args.duration, idle_timeout=args.timeout):
