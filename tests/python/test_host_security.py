@@ -9,7 +9,7 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import pytest
 
@@ -25,7 +25,8 @@ def imuq(*args: str, timeout: float = 60, **kw: object) -> subprocess.CompletedP
 
 
 class ScriptedDevice:
-    """A TCP 'device' that sends the given bytes to the first host that connects, then closes the link."""
+    """A TCP 'device' that sends the given bytes to the first host that connects, once that host has sent its
+    first command, then closes the link."""
 
     def __init__(self, data: bytes) -> None:
         self.data = data
@@ -39,6 +40,11 @@ class ScriptedDevice:
     def _serve(self) -> None:
         conn, _ = self.sock.accept()
         with conn:
+            conn.settimeout(3)
+            try:
+                conn.recv(64)  # the host's first command (QUERY): it listens now (it drops what came before)
+            except OSError:
+                pass
             conn.sendall(self.data)
             try:
                 conn.shutdown(socket.SHUT_WR)
@@ -181,3 +187,145 @@ def test_mavlink_outputs_are_checked_before_sending(out: str, what: str) -> None
     r = imuq("mavlink", "loop://", "--out", out, "--timeout", "1", timeout=30)
     err = r.stderr.decode()
     assert r.returncode == 2 and err.count("\n") == 1 and what in err, err
+
+
+def _run_measured(*args: str, timeout: float = 120) -> Tuple[int, str, int]:
+    """(status, stderr, peak RSS in KiB) of `imuq ARGS`, the RSS of that process alone (wait4)."""
+    import time
+    proc = subprocess.Popen([sys.executable, "-m", "imuq.cli", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, env=ENV)
+    end = time.monotonic() + timeout
+    while True:
+        pid, status, ru = os.wait4(proc.pid, os.WNOHANG)
+        if pid:
+            break
+        if time.monotonic() > end:
+            proc.kill()
+            raise AssertionError(f"imuq {args} did not finish within {timeout} s")
+        time.sleep(0.02)
+    err = proc.stderr.read().decode() if proc.stderr else ""
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return proc.returncode, err, ru.ru_maxrss
+
+
+def test_a_file_without_newlines_is_refused_in_bounded_memory(tmp_path: Path) -> None:
+    """Row 7: a 3 GB sparse file took 6.4 GB and 61 s before the error (the pre-scans read whole 'lines')."""
+    sparse = tmp_path / "sparse.csv"
+    with open(sparse, "wb") as f:
+        f.truncate(1 << 30)  # 1 GiB of NUL bytes, no newline (sparse: no disk used)
+    for cmd in (("replay", str(sparse), "-o", str(tmp_path / "o.csv")), ("eval", str(sparse), str(sparse)),
+                ("plot", str(sparse), "-o", str(tmp_path / "p.png"))):
+        rc, err, rss = _run_measured(*cmd)
+        assert rc == 2 and "a line longer than 1048576 bytes" in err and err.count("\n") == 1, (cmd, err)
+        assert rss < 400 * 1024, f"{cmd[0]}: {rss} KiB"
+    rc, err, rss = _run_measured("replay", "/dev/zero", "-o", str(tmp_path / "z.csv"))
+    assert rc == 2 and "/dev/zero:1: a line longer than" in err and rss < 400 * 1024
+
+
+def test_pipes_and_fifos_are_read_once(tmp_path: Path) -> None:
+    """Row 8: a named FIFO hung; <(cat imu.csv) reported a wrong header (the pre-scan had consumed it)."""
+    imu, truth = tmp_path / "imu.csv", tmp_path / "truth.csv"
+    assert imuq("sim", "--profile", "slow", "--duration", "2", "-o", str(imu), "--truth", str(truth)).returncode == 0
+    ref = tmp_path / "ref.csv"
+    assert imuq("replay", str(imu), "-o", str(ref)).returncode == 0
+    fifo = tmp_path / "imu.fifo"
+    os.mkfifo(fifo)
+    feeder = subprocess.Popen(["sh", "-c", f"cat '{imu}' > '{fifo}'"])
+    out = tmp_path / "fifo.csv"
+    r = imuq("replay", str(fifo), "-o", str(out), timeout=30)
+    feeder.wait(timeout=10)
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes() == ref.read_bytes()
+    # process substitution: bash's /dev/fd/N; eval reads both of its inputs twice (frame comments, then data)
+    r = subprocess.run(["bash", "-c", f"{sys.executable} -m imuq.cli eval <(cat '{ref}') <(cat '{truth}') --json"],
+                       capture_output=True, text=True, timeout=60, env=ENV)
+    direct = imuq("eval", str(ref), str(truth), "--json")
+    assert r.returncode == 0 and r.stdout == direct.stdout.decode(), r.stderr
+
+
+def test_sigterm_and_sighup_remove_the_temporary_output(tmp_path: Path) -> None:
+    """Row 11: .NAME.XXXX.tmp files of hundreds of MB were left behind (SIGINT was clean)."""
+    import signal
+    import time
+    imu = tmp_path / "imu.csv"
+    assert imuq("sim", "--profile", "drone", "--duration", "600", "-o", str(imu), "--truth",
+                str(tmp_path / "t.csv"), timeout=300).returncode == 0
+    for sig, status in ((signal.SIGTERM, 128 + 15), (signal.SIGHUP, 128 + 1), (signal.SIGINT, 130)):
+        out = tmp_path / f"out-{sig.name}.csv"
+        proc = subprocess.Popen([sys.executable, "-m", "imuq.cli", "replay", str(imu), "-o", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+        end = time.monotonic() + 60
+        while not list(tmp_path.glob(f".{out.name}.*.tmp")):  # until the temporary output exists
+            assert proc.poll() is None and time.monotonic() < end, "replay ended before the signal"
+            time.sleep(0.01)
+        proc.send_signal(sig)
+        proc.communicate(timeout=60)
+        assert proc.returncode == status, (sig, proc.returncode)
+        assert not out.exists() and list(tmp_path.glob(".*.tmp")) == [], sig
+
+
+def test_force_keeps_the_mode_of_the_replaced_file(tmp_path: Path) -> None:
+    """Row 12: --force on an existing 0600 file gave 0644."""
+    imu = tmp_path / "imu.csv"
+    assert imuq("sim", "--profile", "static", "--duration", "1", "-o", str(imu), "--truth",
+                str(tmp_path / "t.csv")).returncode == 0
+    out = tmp_path / "est.csv"
+    out.write_text("secret\n")
+    os.chmod(out, 0o600)
+    assert imuq("replay", str(imu), "-o", str(out), "--force").returncode == 0
+    assert (out.stat().st_mode & 0o7777) == 0o600 and out.read_text().startswith("#")
+    new = tmp_path / "new.csv"
+    old_umask = os.umask(0o022)
+    try:
+        assert imuq("replay", str(imu), "-o", str(new)).returncode == 0
+    finally:
+        os.umask(old_umask)
+    assert (new.stat().st_mode & 0o7777) == 0o644
+
+
+def test_append_refuses_a_file_of_another_kind(tmp_path: Path) -> None:
+    """Row 12: `log --append` onto an IMU CSV mixed row kinds; the file no longer replayed."""
+    from devemu import DeviceEmulator
+    imu = tmp_path / "imu.csv"
+    assert imuq("sim", "--profile", "static", "--duration", "1", "-o", str(imu), "--truth",
+                str(tmp_path / "t.csv")).returncode == 0
+    before = imu.read_bytes()
+    ned = tmp_path / "ned.csv"
+    with DeviceEmulator(rate_hz=200, transport="tcp", close_after=100) as emu:
+        r = imuq("log", emu.path, "-o", str(ned), "--frame", "ned", "--timeout", "2")
+    assert r.returncode == 3 and ned.exists()
+    ned_before = ned.read_bytes()
+    with DeviceEmulator(rate_hz=200, transport="tcp", close_after=100) as emu:
+        r1 = imuq("log", emu.path, "-o", str(imu), "--append", "--timeout", "2")
+        r2 = imuq("log", emu.path, "-o", str(ned), "--append", "--timeout", "2")  # ENU onto an NED log
+    assert r1.returncode == 2 and "is not an imuq flight log of this kind" in r1.stderr.decode()
+    assert r1.stderr.decode().count("\n") == 1 and imu.read_bytes() == before
+    assert r2.returncode == 2 and "holds NED orientations" in r2.stderr.decode() and ned.read_bytes() == ned_before
+
+
+def test_log_onto_loop_is_the_host_hearing_itself(tmp_path: Path) -> None:
+    """Row 13: `log --force loop://`: the host's own QUERY echoed back counted as the first valid frame, and the
+    existing file was replaced by an empty log."""
+    out = tmp_path / "flight.csv"
+    out.write_text("# a log worth keeping\nt,qw,qx,qy,qz,flags,seq\n0.1,1,0,0,0,0,1\n")
+    before = out.read_bytes()
+    r = imuq("log", "loop://", "-o", str(out), "--force", "--timeout", "2")
+    err = r.stderr.decode()
+    assert r.returncode == 4 and "sends back the host's own commands" in err and err.count("\n") == 1, err
+    assert out.read_bytes() == before
+
+
+@pytest.mark.parametrize("value,what", [("1e30", "outside the range of times"), ("-1e10", "outside the range"),
+                                        ("1_000", "not a number"), ("\u0661\u0662", "not a number"),
+                                        ("0x10", "not a number"), ("\uff11", "not a number")])
+def test_one_strict_number_rule(tmp_path: Path, value: str, what: str) -> None:
+    """Row 14: t = 1e30 gave numpy RuntimeWarnings and a nonsense time; 1_000 and Arabic-Indic digits were read."""
+    col = "t" if "range" in what else "gx"
+    p = tmp_path / "imu.csv"
+    t = value if col == "t" else "0.002"
+    g = value if col == "gx" else "0"
+    p.write_text(f"t,gx,gy,gz,ax,ay,az\n0.001,0,0,0,0,0,9.8\n{t},{g},0,0,0,0,9.8\n", encoding="utf-8")
+    r = imuq("replay", str(p), "-o", str(tmp_path / "o.csv"))
+    err = r.stderr.decode()
+    assert r.returncode == 2 and what in err and ":3:" in err and err.count("\n") == 1, err
+    assert "Warning" not in err and not (tmp_path / "o.csv").exists()
