@@ -66,6 +66,71 @@ def baseline_tree(build: Path) -> Optional[Path]:
     return base
 
 
+VIEW_PROBE = r"""
+import asyncio, json, os, re, signal, subprocess, sys, time
+import aiohttp
+cmd, seeks = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+t0 = time.perf_counter()
+p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+line = p.stdout.readline()
+load = time.perf_counter() - t0
+m = re.search(r": open (http://\S+) ", line)
+if not m:
+    p.kill(); print(json.dumps({"error": line + p.stderr.read()})); sys.exit(0)
+url = m.group(1)
+async def main():
+    got = []
+    async with aiohttp.ClientSession() as http:
+        async with http.get(url) as r:
+            token = re.search(r'<meta name="imuq-token" content="([^"]+)">', await r.text()).group(1)
+        async with http.ws_connect(url + "ws?token=" + token, max_msg_size=1 << 20) as ws:
+            while True:
+                hello = json.loads((await ws.receive(timeout=60)).data)
+                if hello["type"] == "hello":
+                    break
+            for t in seeks:
+                target = min(max(t, hello["t0"]), hello["t1"])
+                s = time.perf_counter()
+                await ws.send_json({"cmd": "seek", "t": t})
+                while True:
+                    msg = json.loads((await ws.receive(timeout=60)).data)
+                    if msg["type"] == "state" and abs(msg["playback"]["pos"] - target) < 1e-9:
+                        break
+                got.append((time.perf_counter() - s, msg["counters"][0]["value"]))
+            await ws.send_json({"cmd": "speed", "speed": 100})
+            await ws.send_json({"cmd": "play"})
+            end = time.perf_counter() + 3
+            n = 0
+            while time.perf_counter() < end:
+                try:
+                    m = await ws.receive(timeout=max(0.01, end - time.perf_counter()))
+                except asyncio.TimeoutError:
+                    break
+                n += json.loads(m.data)["type"] == "state"
+    return got, n
+seek_times, played = asyncio.run(main())
+p.send_signal(signal.SIGINT)
+p.communicate(timeout=60)
+ru = __import__("resource").getrusage(__import__("resource").RUSAGE_CHILDREN)
+print(json.dumps({"load_s": load, "rss_mb": ru.ru_maxrss / 1024, "seeks": seek_times, "played_states": played,
+                  "rc": p.returncode}))
+"""
+VIEW_BUDGET_MB = 300  # issue 23: view playback of 10 M rows in at most this
+
+
+def view_playback(py: List[str], env: Dict[str, str], est: Path, t_end: float, cwd: Path) -> Dict[str, object]:
+    """`imuq view EST` (playback) in a process of its own: the time until it serves (the file read once into its
+    mapped temporary files), seeks from a page (start, middle, end) with their latency and the record shown, 3 s of
+    play at 100x, then Ctrl-C; the peak RSS of the view's process (RUSAGE_CHILDREN of a fresh probe)."""
+    cmd = [*py, "-m", "imuq.cli", "view", str(est), "--http-port", "0"]
+    seeks = [0.0, t_end / 2, t_end * 0.999, t_end / 3]
+    p = subprocess.run([sys.executable, "-c", VIEW_PROBE, json.dumps(cmd), json.dumps(seeks)], env=env, cwd=cwd,
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(p.stderr)
+    return json.loads(p.stdout)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("build", type=Path)
@@ -128,6 +193,16 @@ def main() -> int:
             results[name][cmd] = r
             print(f"bench-files: {name} {cmd}: {s:.1f} s ({cpu:.1f} s CPU), peak {rss:.0f} MB "
                   f"(load average {os.getloadavg()[0]:.1f})", flush=True)
+    est_new = work / f"est-new-{args.rows}.csv"
+    print("bench-files: new view (playback) ...", flush=True)
+    v = view_playback([py], env_new, est_new, duration, work)
+    if "error" in v:
+        print(f"bench-files: imuq view failed: {v['error']}", file=sys.stderr)
+        return 1
+    seeks = ", ".join(f"{s * 1e3:.0f} ms (record {rec})" for s, rec in v["seeks"])  # type: ignore[union-attr]
+    print(f"bench-files: new view: serving after {v['load_s']:.1f} s, peak {v['rss_mb']:.0f} MB (budget "
+          f"{VIEW_BUDGET_MB} MB: {'within' if v['rss_mb'] <= VIEW_BUDGET_MB else 'OVER'}); seeks {seeks}; "
+          f"{v['played_states']} states in 3 s of play", flush=True)
     if base is not None:  # the same answers
         a, b = (json.loads(results[v]["eval"].stdout) for v in ("new", "old"))
         for k in ("inclination_rms_deg", "inclination_max_deg", "final_deg"):  # total: see PERFORMANCE.md
@@ -152,6 +227,8 @@ def main() -> int:
                          f"{os_ / ns:.1f}x ({ou / nu:.1f}x) |")
         else:
             lines.append(f"| imuq {cmd} | - | - | {ns:.1f} ({nu:.1f}) | {nr:.0f} | - |")
+    lines.append(f"| imuq view (playback: serving, then seeks and play) | 1.74 GB before issue 23 | | "
+                 f"{v['load_s']:.1f} | {v['rss_mb']:.0f} | budget {VIEW_BUDGET_MB} MB |")
     table = "\n".join(lines)
     print("\n" + table)
     (work / "files.md").write_text(table + "\n")
