@@ -262,7 +262,7 @@ def _calibration_windows(texts: Sequence[str]) -> List[Tuple[int, Optional[int]]
     wins: List[Tuple[int, Optional[int]]] = []
     start: Optional[int] = None
     for text in texts:
-        m = re.match(r"cal (start|end) (\d+)", text)
+        m = re.match(r"cal (start|end) ([0-9]+)", text)
         if not m:
             continue
         t = int(m.group(2))
@@ -285,9 +285,9 @@ class BootReplay:
         h = seg.hello
         self.k, self.seg, self.notes = number, seg, notes
         try:
-            gyro = native.gyro_range_index(int(h["gyro"].strip("+-dps")))
-            accel = native.accel_range_index(int(h["accel"].strip("+-g")))
-            rate = int(h["sample"].rstrip("Hz"))
+            gyro = native.gyro_range_index(csvio.parse_int(h["gyro"].strip("+-dps")))  # the one number rule
+            accel = native.accel_range_index(csvio.parse_int(h["accel"].strip("+-g")))
+            rate = csvio.parse_int(h["sample"].rstrip("Hz"))
         except (KeyError, ValueError):
             raise ReplayError(f"boot {number}: the log's hello has no usable gyro/accel/sample fields: {h}") from None
         if h.get("arith", "q16") != "q16":

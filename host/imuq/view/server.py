@@ -109,6 +109,7 @@ class Access:
         self.bind = bind
         self.token = secrets.token_urlsafe(24)
         self.port: Optional[int] = None  # set once the server listens
+        self.addresses: Set[str] = set()  # the addresses it listens on (--bind localhost: 127.0.0.1, ...)
 
     def host_ok(self, host: Optional[str]) -> bool:
         if not host or self.port is None:
@@ -127,6 +128,8 @@ class Access:
             addr = ipaddress.ip_address(name)
         except ValueError:
             return False  # a DNS name other than the one given to --bind: DNS rebinding
+        if any(addr == ipaddress.ip_address(a.split("%")[0]) for a in self.addresses):
+            return True
         try:
             bound = ipaddress.ip_address(self.bind)
         except ValueError:
@@ -240,6 +243,7 @@ async def serve(make_source: Callable[[Hub], Source], host: str, port: int, on_u
         raise CliError(f"cannot serve on {host}:{port}: {exc.strerror or exc} (another --http-port?)") from None
     addr: Any = runner.addresses[0]
     access.port = int(addr[1])
+    access.addresses = {str(a[0]) for a in runner.addresses}
     shown = f"[{addr[0]}]" if ":" in str(addr[0]) else addr[0]
     on_url(f"http://{shown}:{addr[1]}/")
     try:
