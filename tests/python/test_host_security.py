@@ -189,23 +189,20 @@ def test_mavlink_outputs_are_checked_before_sending(out: str, what: str) -> None
     assert r.returncode == 2 and err.count("\n") == 1 and what in err, err
 
 
-def _run_measured(*args: str, timeout: float = 120) -> Tuple[int, str, int]:
-    """(status, stderr, peak RSS in KiB) of `imuq ARGS`, the RSS of that process alone (wait4)."""
-    import time
-    proc = subprocess.Popen([sys.executable, "-m", "imuq.cli", *args], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, env=ENV)
-    end = time.monotonic() + timeout
-    while True:
-        pid, status, ru = os.wait4(proc.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.monotonic() > end:
-            proc.kill()
-            raise AssertionError(f"imuq {args} did not finish within {timeout} s")
-        time.sleep(0.02)
-    err = proc.stderr.read().decode() if proc.stderr else ""
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err, ru.ru_maxrss
+_PROBE = ("import json,resource,subprocess,sys;c=json.loads(sys.argv[1]);"
+          "p=subprocess.run(c,capture_output=True,text=True,timeout=120);"
+          "print(json.dumps([p.returncode,p.stderr,resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss]))")
+
+
+def _run_measured(*args: str) -> Tuple[int, str, int]:
+    """(status, stderr, peak RSS in KiB) of `imuq ARGS`, measured by a small fresh Python that runs it (a child
+    forked from this test process would count this process's pages in its peak)."""
+    import json
+    p = subprocess.run([sys.executable, "-c", _PROBE, json.dumps([sys.executable, "-m", "imuq.cli", *args])],
+                       capture_output=True, text=True, timeout=180, env=ENV)
+    assert p.returncode == 0, p.stderr
+    rc, err, rss = json.loads(p.stdout)
+    return rc, err, rss
 
 
 def test_a_file_without_newlines_is_refused_in_bounded_memory(tmp_path: Path) -> None:
