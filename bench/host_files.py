@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Long files through the host tool (make bench-files): `imuq replay`, `imuq eval` and `imuq plot` of a 10-million-row
 recording, today's code beside the code of BASELINE (the host tool before it read files in blocks), in one run on
-the same files: wall-clock time and peak resident memory (ru_maxrss of each command's process).
+the same files: wall-clock time and peak resident memory (ru_maxrss of each command's process); then `imuq view`
+playing the replay's 10 M orientations back (today's code: its peak against a 300 MB budget, seeks, play).
 
 The recording: `imuq sim --profile drone --rate 1000 --duration 10000` (10 M rows, 1.3 GB) with its truth. The
 baseline is the package and C library of commit BASELINE taken from git (git archive), its library built with the
@@ -227,8 +228,9 @@ def main() -> int:
                          f"{os_ / ns:.1f}x ({ou / nu:.1f}x) |")
         else:
             lines.append(f"| imuq {cmd} | - | - | {ns:.1f} ({nu:.1f}) | {nr:.0f} | - |")
-    lines.append(f"| imuq view (playback: serving, then seeks and play) | 1.74 GB before issue 23 | | "
-                 f"{v['load_s']:.1f} | {v['rss_mb']:.0f} | budget {VIEW_BUDGET_MB} MB |")
+    ok = "within" if v["rss_mb"] <= VIEW_BUDGET_MB else "OVER"  # type: ignore[operator]
+    lines.append(f"| imuq view (playback; s: until it serves) | - | 1740 (issue 23) | {v['load_s']:.1f} | "
+                 f"{v['rss_mb']:.0f} | budget {VIEW_BUDGET_MB} MB: {ok} |")
     table = "\n".join(lines)
     print("\n" + table)
     (work / "files.md").write_text(table + "\n")
