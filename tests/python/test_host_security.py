@@ -238,6 +238,15 @@ def test_pipes_and_fifos_are_read_once(tmp_path: Path) -> None:
                        capture_output=True, text=True, timeout=60, env=ENV)
     direct = imuq("eval", str(ref), str(truth), "--json")
     assert r.returncode == 0 and r.stdout == direct.stdout.decode(), r.stderr
+    # imuq view plays a pipe back too (it tries two headers: the pipe is read once)
+    view = subprocess.Popen(["bash", "-c", f"exec {sys.executable} -m imuq.cli view <(cat '{ref}') --http-port 0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    try:
+        line = view.stdout.readline() if view.stdout else ""
+        assert ": open http://127.0.0.1:" in line and "playing back /dev/fd/" in line, line
+    finally:
+        view.kill()
+        view.communicate(timeout=10)
 
 
 def test_sigterm_and_sighup_remove_the_temporary_output(tmp_path: Path) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import stat
 import sys
 from pathlib import Path
 
@@ -31,9 +32,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run, finish_args=_finish_args)
 
 
+def _is_file_or_pipe(path: str) -> bool:
+    """A regular file, or a FIFO / pipe (`<(zcat flight.csv.gz)`: read once, csvio), is played back."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return stat.S_ISREG(mode) or stat.S_ISFIFO(mode)
+
+
 def _finish_args(args: argparse.Namespace) -> None:
     args.file = None
-    if args.port is not None and "://" not in args.port and os.path.isfile(args.port):
+    if args.port is not None and "://" not in args.port and _is_file_or_pipe(args.port):
         args.file = Path(args.port)
         return
     resolve_port(args)
