@@ -7,7 +7,7 @@ import stat
 from pathlib import Path
 from typing import Optional, Tuple
 
-from . import convention
+from . import convention, csvio
 from . import protocol as P
 from .errors import CliError, OutputError
 from .session import LinkLost, Reconnected
@@ -69,6 +69,10 @@ class _Writer:
     def line(self, text: str) -> None:
         self.write_lines(text + "\n", 1)
 
+    def comment(self, text: str) -> None:
+        """A '# ' line through the one comment writer (csvio.comment_line: one line, controls escaped)."""
+        self.write_lines(csvio.comment_line(text), 1)
+
     def write_lines(self, text: str, count: int) -> None:
         """count whole lines (text ends with a newline) in one write: all of them or none stay in the file."""
         data = text.encode()
@@ -106,9 +110,11 @@ class FlightLog:
         self.raw_path = raw_path_for(self.path) if raw else None
         self.out = _Writer(self.path, append)
         self.raw = _Writer(self.raw_path, append) if self.raw_path else None
-        for w in (self.out, self.raw):
+        for w, cols in ((self.out, ORIENTATION_COLUMNS), (self.raw, RAW_COLUMNS)):
             if w is not None:
                 w.probe()  # an unwritable path fails before the link is opened
+                if append:
+                    self._check_append(w.path, cols)
         self.records = 0
         self.raw_records = 0
         self.hello: Optional[P.Hello] = None
@@ -116,6 +122,29 @@ class FlightLog:
         self._t_raw = Unwrapper()
         self._started = False
         self._losses: Optional[Tuple[int, ...]] = None  # the device's loss counters last written
+
+    def _check_append(self, path: Path, cols: str) -> None:
+        """--append adds to a log of the same kind only: the same header (an IMU CSV or a raw log would no longer
+        read back) and the same frame convention."""
+        try:
+            st = os.stat(path)
+        except OSError:
+            return  # a new file
+        if not stat.S_ISREG(st.st_mode) or st.st_size == 0:
+            return
+        try:
+            comments, header = csvio.leading_lines(path)
+        except csvio.CsvFormatError as exc:
+            raise CliError(f"--append: {exc}") from None
+        names = [c.strip() for c in header.split(",")] if header is not None else None
+        if names is None:
+            return  # comments only: a log whose link never delivered a row
+        if names != cols.split(","):
+            raise CliError(f"--append: {path} is not an imuq flight log of this kind (its header is "
+                           f"'{header[:60]}', expected '{cols}'): appending would mix row kinds; choose another file")
+        if cols == ORIENTATION_COLUMNS and convention.frame_of(comments) != self.frame:
+            raise CliError(f"--append: {path} holds {convention.frame_of(comments).upper()} orientations, this log "
+                           f"writes {self.frame.upper()} (--frame {convention.frame_of(comments)})")
 
     @property
     def started(self) -> bool:
@@ -131,24 +160,23 @@ class FlightLog:
             if w is None:
                 continue
             if w.size:  # --append to a log: a new session, whose device time starts again for the readers
-                w.line(f"# appended: imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
-                w.line(f"# device reset: hello: {hello.describe()}" if hello else "# device reset: hello: none")
+                w.comment(f"appended: imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
+                w.comment(f"device reset: hello: {hello.describe()}" if hello else "device reset: hello: none")
                 continue
-            w.line(f"# imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
-            w.line(f"# hello: {hello.describe()}" if hello else "# hello: none received")
+            w.comment(f"imuq flight log, protocol {P.PROTOCOL_VERSION}, source {url}")
+            w.comment(f"hello: {hello.describe()}" if hello else "hello: none received")
             if w is self.out:
-                w.line(f"# {convention.comment(self.frame)}")
+                w.comment(convention.comment(self.frame))
             if w is self.raw:
-                w.line("# raw_* are the sensor's int16 counts (bit-exact replay); t,g*,a* in s, rad/s, m/s^2 "
-                       "from the datasheet sensitivities")
+                w.comment("raw_* are the sensor's int16 counts (bit-exact replay); t,g*,a* in s, rad/s, m/s^2 "
+                          "from the datasheet sensitivities")
             w.line(cols)
 
     def comment(self, text: str) -> None:
-        """A '# ' line in both files (one line: line breaks in text become spaces)."""
-        line = "# " + " ".join(text.splitlines())
+        """A '# ' line in both files (csvio.comment_line: one line, control characters escaped)."""
         for w in (self.out, self.raw):
             if w is not None:
-                w.line(line)
+                w.comment(text)
 
     def add(self, ev: object) -> None:
         if not self._started:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import ClassVar, Dict, Iterable, List, Optional, Tuple, Type, Union
 
+from .devtext import clean
+
 PROTOCOL_VERSION = 2  # 2: STATUS carries the device's loss counters (bytes 32..55)
 CRC_INIT = 0xFFFF
 CRC_POLY = 0x1021
@@ -282,7 +284,8 @@ class Hello:
         blen = v[12]
         if blen > BOARD_NAME_MAX or 16 + blen > len(p):
             raise PayloadError(f"HELLO board name length {blen} does not fit")
-        return cls(*v[:12], board=bytes(p[16:16 + blen]).decode("latin-1"))
+        # the board name is data: control characters escaped (devtext), so it cannot forge a log line or a terminal
+        return cls(*v[:12], board=clean(bytes(p[16:16 + blen]).decode("latin-1")))
 
     @property
     def fw_version(self) -> str:
@@ -439,7 +442,7 @@ class Text:
 
     @classmethod
     def unpack(cls, p: bytes) -> "Text":
-        return cls(bytes(p).decode("utf-8", errors="replace"))
+        return cls(clean(bytes(p).decode("utf-8", errors="replace")))  # data: controls escaped (devtext)
 
 
 @dataclass
@@ -611,6 +614,8 @@ class ReceiverStats:
     resets: int = 0         # boot HELLOs after the first frame
     malformed: int = 0      # CRC ok but payload too short for its type
     unknown: int = 0        # CRC ok but unknown frame type
+    echoes: int = 0         # frames of a host command type (>= 0x80): the host hearing itself (loop://, a loop-back
+                            # cable), not counted in frames
     by_type: Dict[str, int] = field(default_factory=dict)
 
 
@@ -640,6 +645,9 @@ class Receiver:
 
     def _frame(self, frame: Frame, events: List[Event]) -> None:
         st = self.stats
+        if frame.type >= 0x80:  # a command: what the host sent, heard back; no device sends one
+            st.echoes += 1
+            return
         st.frames += 1
         try:
             msg = parse_frame(frame)
