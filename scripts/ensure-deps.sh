@@ -19,6 +19,13 @@ else
   command -v g++ >/dev/null 2>&1 || need+=(g++)
   command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
   python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
+  # the ATmega328P / Arduino builds and their simavr runs (make test-avr, test-arduino; mk/avr.mk)
+  command -v avr-gcc >/dev/null 2>&1 || need+=(gcc-avr)
+  [ -f /usr/lib/avr/include/avr/io.h ] || need+=(avr-libc)
+  [ -f /usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h ] || need+=(arduino-core-avr)
+  [ -f /usr/share/arduino/Arduino.mk ] || need+=(arduino-mk)
+  command -v simavr >/dev/null 2>&1 || need+=(simavr)
+  [ -f /usr/include/simavr/sim_avr.h ] || need+=(libsimavr-dev)
 fi
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 echo "imuq: missing Debian packages: ${need[*]}"

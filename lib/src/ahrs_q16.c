@@ -23,20 +23,20 @@
 #define SQRT2_Q16 IMUQ_Q16_C(1.41421356237309504880)
 #define RATE25_PER_MDPS_Q16 38380196u    /* 2^25 pi / 180000, Q16 */
 #define Q16_PER_MDPS_Q16 74961u          /* 2^16 pi / 180000, Q16 */
-#define ACCEL_MAX_Q16 (16 << 16)         /* input clamp, g */
+#define ACCEL_MAX_Q16 (INT32_C(16) << 16)        /* input clamp, g */
 #define U10_MAX 32767                    /* regressor rate clamp: 32 rad/s in Q10 */
-#define SMALL_TURN (1 << 20)             /* per-sample turn below 2^-10 rad (Q30): the 16-bit products */
+#define SMALL_TURN (INT32_C(1) << 20)           /* per-sample turn below 2^-10 rad (Q30): the 16-bit products */
 
 /* Out of line on Cortex-M0 (flash), inlined elsewhere; the phases out of line everywhere (they read as the
  * update's steps in a profile and cost one call each). */
-#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
 #define HOT static __attribute__((noinline))
 #else
 #define HOT static inline
 #endif
 /* Small helpers out of line on Cortex-M0 (flash; clamp32 is also called per sample, ~55-75 instructions per update
  * on M0), left to the compiler elsewhere */
-#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
 #define BLOCK static __attribute__((noinline))
 #else
 #define BLOCK static
@@ -222,7 +222,7 @@ static int32_t rinv_exact(const int32_t v[3])
     int i;
     for (i = 0; i < 3; i++) v2 += (uint64_t)smul(v[i], v[i]);
     m = (uint32_t)fx_isqrt64(v2); /* |v|, Q25 */
-    if (m < (1u << 24)) return 0;
+    if (m < (UINT32_C(1) << 24)) return 0;
     return (int32_t)((((uint64_t)1 << 39) + m / 2u) / m);
 }
 
@@ -248,7 +248,7 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->sb25 = mdps_to_rate25(s.bias_sigma_init_mdps);
     f->ss30 = ratio(s.scale_sigma_init_ppm, 30, 1000000u);
     f->inv_sb = ratio(1u, 40, (uint32_t)f->sb25); /* 2^40 / sb25: rate25 -> normalised Q20 */
-    f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, 1u << 20), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
+    f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, UINT32_C(1) << 20), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
     /* normalised variances: (sigma / sigma_init)^2; process noise per second (walk^2 / 100 s) */
     sb2 = fx_umul64(s.bias_sigma_init_mdps, s.bias_sigma_init_mdps);
     sm2 = fx_umul64(s.bias_sigma_motion_mdps, s.bias_sigma_motion_mdps);
@@ -461,7 +461,7 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         uint32_t m;
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
-        if (m <= (1u << 20)) return; /* |y| <= 1/32 g: no direction */
+        if (m <= (UINT32_C(1) << 20)) return; /* |y| <= 1/32 g: no direction */
         for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
     /* z_I = R_acc^T e_z (Q15) */
@@ -546,7 +546,7 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
         uint32_t inv;
         while (us > (1u << 15)) { us = (us + 1u) >> 1; ss++; }
         while (us < (1u << 14)) { us <<= 1; ss--; }
-        inv = (1u << 29) / (uint32_t)us;
+        inv = (UINT32_C(1) << 29) / (uint32_t)us;
         for (i = 0; i < 6; i++) kg[i] = fac_make(mul_q15(ph[i], (int32_t)inv), 14 + ss);
     }
     for (i = 0; i < 6; i++) {
@@ -575,7 +575,7 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
 {
     uint32_t t_us = f->core.est_time, n = f->core.est_n;
     int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
-    int32_t hin[14], h20[6], ra[9], qn = (int32_t)((1u << 30) / n); /* 2^30 / n */
+    int32_t hin[14], h20[6], ra[9], qn = (int32_t)((UINT32_C(1) << 30) / n); /* 2^30 / n */
     fac_t kb, kbd;
     /* 10^6 / T (T in us) in Q20, one 64/32 division per block: < 2^30 for T >= 1 ms */
     int64_t kt = (int64_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us);
@@ -630,7 +630,7 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
             int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
             for (i = 0; i < 3; i++) {
                 int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), inv_sb), 20);
-                for (j = 0; j < 6; j++) h20[j] = j == i ? (1 << 20) : 0;
+                for (j = 0; j < 6; j++) h20[j] = j == i ? (INT32_C(1) << 20) : 0;
                 kalman_scalar(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv);
             }
         } else {

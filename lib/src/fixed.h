@@ -10,24 +10,29 @@
  * folded at compile time, for the constants of the fixed-point code (stated as the value they stand for). */
 #define FX_C(x, q) ((int64_t)((x) >= 0 ? (x) * (double)((int64_t)1 << (q)) + 0.5 : (x) * (double)((int64_t)1 << (q)) - 0.5))
 
-/* Always inlined (constant shift counts then become plain register moves; no __aeabi_llsl calls on M0). */
-#if defined(__GNUC__)
+/* Always inlined (constant shift counts then become plain register moves; no __aeabi_llsl calls on M0). On AVR
+ * (8-bit registers: every 64-bit step is eight instructions) left to the compiler, which keeps them out of line
+ * at -Os: the Uno's 32 KB of flash. */
+#if defined(__AVR__)
+#define FX_INLINE static inline
+#elif defined(__GNUC__)
 #define FX_INLINE static inline __attribute__((always_inline))
 #else
 #define FX_INLINE static inline
 #endif
 
 /* Exact unsigned 32x32 -> 64 product. On ARMv6-M (Cortex-M0: no UMULL, `(uint64_t)a*b` would call
- * __aeabi_lmul) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
+ * __aeabi_lmul) and AVR (a 64x64 __muldi3 otherwise; the 16x16 -> 32 products are libgcc's __umulhisi3 on the
+ * hardware MUL) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
  * copies cost ~1.5 KB of the 16 KB M0 image for ~5 instructions of call overhead each); elsewhere the compiler
  * emits one UMULL/MUL inline. */
-#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
 static __attribute__((noinline, unused)) uint64_t fx_umul64(uint32_t a, uint32_t b)
 #else
 FX_INLINE uint64_t fx_umul64(uint32_t a, uint32_t b)
 #endif
 {
-#if defined(__ARM_ARCH_6M__)
+#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
     uint32_t al = a & 0xFFFFu, ah = a >> 16, bl = b & 0xFFFFu, bh = b >> 16;
     uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
     uint32_t mid = lh + (ll >> 16);          /* <= 0xFFFE0001 + 0xFFFF: no overflow */

@@ -26,8 +26,8 @@ void imuq_fx_normalize4(int32_t q[4])
         return;
     }
     /* bring the largest magnitude into [2^29, 2^30) by a common shift (of magnitudes, never negative values) */
-    while (m >= (1u << 30)) { m >>= 1; shift--; }
-    while (m < (1u << 29)) { m <<= 1; shift++; }
+    while (m >= (UINT32_C(1) << 30)) { m >>= 1; shift--; }
+    while (m < (UINT32_C(1) << 29)) { m <<= 1; shift++; }
     for (i = 0; i < 4; i++) mag[i] = shift >= 0 ? mag[i] << shift : mag[i] >> (-shift);
     {
         uint64_t n2 = 0;
@@ -70,7 +70,7 @@ void imuq_integrate_init_q16(imuq_integrate_q16_t *s, imuq_quat_q16_t q0)
  * __aeabi_lmul and no call) */
 FX_INLINE int64_t smul64_inline(int32_t a, int32_t b)
 {
-#if defined(__ARM_ARCH_6M__)
+#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
     uint32_t ua = fx_uabs(a), ub = fx_uabs(b);
     uint32_t al = ua & 0xFFFFu, ah = ua >> 16, bl = ub & 0xFFFFu, bh = ub >> 16;
     uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
@@ -85,7 +85,7 @@ FX_INLINE int64_t smul64_inline(int32_t a, int32_t b)
 /* round((a0 b0 + a1 b1 + a2 b2) / 2^30) (fx_round64: ties away from zero) for a result in int32 range: out of line
  * on ARMv6-M (the three 16x16-product expansions once in flash, ~40 instructions per step more than inline),
  * inline elsewhere (one SMULL each) */
-#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
 static __attribute__((noinline)) int32_t dot3_q30(int32_t a0, int32_t b0, int32_t a1, int32_t b1, int32_t a2, int32_t b2)
 #else
 FX_INLINE int32_t dot3_q30(int32_t a0, int32_t b0, int32_t a1, int32_t b1, int32_t a2, int32_t b2)
@@ -123,10 +123,10 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
     hmax = fx_uabs(h[0]);
     if (fx_uabs(h[1]) > hmax) hmax = fx_uabs(h[1]);
     if (fx_uabs(h[2]) > hmax) hmax = fx_uabs(h[2]);
-    big = hmax >= (1u << 19);
+    big = hmax >= (UINT32_C(1) << 19);
     n2r = 0;
     f = 0;
-    if (hmax >= (1u << 23)) { /* 2^-7 rad and more: tan by its series to h^6, in full precision */
+    if (hmax >= (UINT32_C(1) << 23)) { /* 2^-7 rad and more: tan by its series to h^6, in full precision */
         acc = 0;
         for (i = 0; i < 3; i++) acc += fx_smul64(h[i], h[i]);
         n2r = fx_round64(acc, 30); /* |h|^2 */
@@ -156,7 +156,7 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
      * 16x16 products); every 16th step (and after a long sub-step) the Newton renormalisation s = (3 - |q|^2)
      * / 2, repeated while |q|^2 is far from 1 (one pass leaves an error of 3/8 (|q|^2 - 1)^2), clears the
      * rounding's drift */
-    if (++s->since >= 16u || hmax >= (1u << 25)) {
+    if (++s->since >= 16u || hmax >= (UINT32_C(1) << 25)) {
         s->since = 0;
         for (i = 0; i < 4; i++) {
             acc = 0;
@@ -164,7 +164,7 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
             n2r = fx_round64(acc, 30);
             sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2r) >> 1);
             for (j = 0; j < 4; j++) q[j] = fx_mulr(q[j], sc, 30);
-            if (n2r - Q30_ONE < (1 << 16) && Q30_ONE - n2r < (1 << 16)) break;
+            if (n2r - Q30_ONE < (INT32_C(1) << 16) && Q30_ONE - n2r < (INT32_C(1) << 16)) break;
         }
     } else if (big) {
         int32_t u = n2r + 2 * fx_mulr(n2r, f, 30);

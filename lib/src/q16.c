@@ -27,7 +27,7 @@ imuq_q16_t imuq_f32_to_q16(float f)
         mag = mant << sh;                         /* < 2^32 */
     } else {
         const uint32_t sh = 134u - e;
-        mag = sh >= 40u ? 0u : fx_urshift64(mant, sh); /* ties away from zero (on the magnitude) */
+        mag = sh >= 40u ? 0u : fx_urshift64(mant, (unsigned)sh); /* ties away from zero (on the magnitude) */
     }
     return fx_sat32(neg ? -(int64_t)mag : (int64_t)mag);
 }
@@ -48,7 +48,7 @@ float imuq_q16_to_f32(imuq_q16_t a)
         const uint32_t rem = m & ((1u << n) - 1u), half = 1u << (n - 1u);
         mant = m >> n;
         if (rem > half || (rem == half && (mant & 1u))) mant++;
-        if (mant == (1u << 24)) { mant >>= 1; p++; }
+        if (mant == (UINT32_C(1) << 24)) { mant >>= 1; p++; }
     }
     const uint32_t e = (uint32_t)p + 127u - 16u;
     b.u = (neg << 31) | (e << 23) | (mant & 0x7FFFFFu);

@@ -1,0 +1,107 @@
+/* AVR test and bench program: the 6-axis filter's four entries (as bench/filter_bench.c) one sample at a time
+ * through the mailbox; each update alone sits between a START and an END ring (the runner counts its cycles), the
+ * conversion of the counts before it. The runner runs the host build on the same samples and compares. */
+#include "avr_mailbox_dev.h"
+
+#include "imuq/imuq.h"
+
+/* one twin per image (both do not fit 32 KB of flash): AVR_FILTER_F32 builds the float one */
+#ifndef AVR_FILTER_F32
+static imuq_ahrs_q16_t fq, fqs;
+#else
+static imuq_ahrs_f32_t ff, fs;
+#endif
+
+#ifndef AVR_FILTER_F32
+static void put_q16(imuq_quat_q16_t q)
+{
+    mb[MB_F_Q + 0u] = q.w; mb[MB_F_Q + 1u] = q.x; mb[MB_F_Q + 2u] = q.y; mb[MB_F_Q + 3u] = q.z;
+}
+#else
+
+typedef union { float f; int32_t i; } bits_t;
+
+static int32_t fbits(float f)
+{
+    bits_t b;
+    b.f = f;
+    return b.i;
+}
+
+static void put_f32(imuq_quat_f32_t q)
+{
+    mb[MB_F_Q + 0u] = fbits(q.w); mb[MB_F_Q + 1u] = fbits(q.x);
+    mb[MB_F_Q + 2u] = fbits(q.y); mb[MB_F_Q + 3u] = fbits(q.z);
+}
+#endif
+
+int main(void)
+{
+    mb_announce();
+    for (;;) {
+        int16_t c[6];
+        imuq_raw_t r;
+        uint32_t dt, fl = 0;
+        int32_t cmd;
+        unsigned i;
+        mb_ring(MB_RING_NEXT);
+        cmd = mb[MB_CMD];
+        if (cmd == MB_STOP) break;
+        for (i = 0; i < 6u; i++) c[i] = (int16_t)mb[MB_F_RAW + i];
+        r = imuq_raw_from_counts(c);
+        dt = (uint32_t)mb[MB_F_DT];
+        switch (cmd) {
+#ifndef AVR_FILTER_F32
+        case MB_F_INIT:
+            imuq_ahrs_init_q16(&fq, NULL);
+            imuq_ahrs_init_q16(&fqs, NULL);
+            break;
+        case MB_F_Q16_RAW:
+            mb_ring(MB_RING_START);
+            fl = imuq_ahrs_update_raw_q16(&fq, r, dt);
+            mb_ring(MB_RING_END);
+            put_q16(imuq_ahrs_get_quat_q16(&fq));
+            break;
+        case MB_F_Q16: {
+            const imuq_rate25_t g = imuq_gyro_raw_to_rate25(r, IMUQ_GYRO_2000DPS);
+            const imuq_vec3_q16_t a = imuq_accel_raw_to_g_q16(r, IMUQ_ACCEL_16G);
+            mb_ring(MB_RING_START);
+            fl = imuq_ahrs_update_q16(&fqs, g, a, dt);
+            mb_ring(MB_RING_END);
+            put_q16(imuq_ahrs_get_quat_q16(&fqs));
+            break;
+        }
+#else
+        case MB_F_INIT:
+            imuq_ahrs_init_f32(&ff, NULL);
+            imuq_ahrs_init_f32(&fs, NULL);
+            break;
+        case MB_F_F32_RAW:
+            mb_ring(MB_RING_START);
+            fl = imuq_ahrs_update_raw_f32(&ff, r, dt);
+            mb_ring(MB_RING_END);
+            put_f32(imuq_ahrs_get_quat_f32(&ff));
+            break;
+        case MB_F_F32: {
+            const imuq_vec3_f32_t g = imuq_gyro_raw_to_rads_f32(r, IMUQ_GYRO_2000DPS);
+            imuq_vec3_f32_t a;
+            a.x = (float)r.ax / 2048.0f; a.y = (float)r.ay / 2048.0f; a.z = (float)r.az / 2048.0f;
+            mb_ring(MB_RING_START);
+            fl = imuq_ahrs_update_f32(&fs, g, a, dt);
+            mb_ring(MB_RING_END);
+            put_f32(imuq_ahrs_get_quat_f32(&fs));
+            break;
+        }
+#endif
+        case MB_F_NOP: /* the two rings alone: their own cost, taken off every count */
+            mb_ring(MB_RING_START);
+            mb_ring(MB_RING_END);
+            break;
+        default:
+            break;
+        }
+        mb[MB_F_FLAGS] = (int32_t)fl;
+        mb_ring(MB_RING_RESULT);
+    }
+    mb_halt();
+}

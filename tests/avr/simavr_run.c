@@ -1,0 +1,377 @@
+/* simavr_run: runs an AVR test program (tests/avr/avr_golden.c, avr_filter.c) on a simulated ATmega328P at 16 MHz
+ * (libsimavr) and talks to it through its mailbox (mailbox.h), checking every result against this host build of
+ * the library:
+ *   simavr_run golden ELF            every golden vector on the AVR, bit for bit equal to the host's results
+ *   simavr_run filter q16|f32 ELF [JSON]   the filter's entries of bench/filter_bench.c (from counts, from
+ *                                    rate25/Q16 g or rad/s/g) on bench/motion_table.h: the Q16 twin bit for bit
+ *                                    (quaternion and flags), the float twin's flags and largest difference; cycles
+ *                                    per update (mean, worst) and the stack's high-water mark, optionally as JSON
+ * Exit status: 0 all equal, 1 a difference, 2 the run itself failed (ELF, crash, no end). */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sim_avr.h>
+#include <sim_elf.h>
+#include <sim_io.h>
+
+#include "golden_runner.c" /* run_case: the same switch the AVR runs, here on the host build */
+#include "mailbox.h"
+#include "motion_table.h"
+
+#define AVR_HZ 16000000u
+#define GPIOR0_ADDR 0x3Eu /* data-space addresses of the ATmega328P's general purpose I/O registers */
+#define GPIOR1_ADDR 0x4Au
+#define GPIOR2_ADDR 0x4Bu
+#define MAX_CYCLES 40000000000ull
+
+typedef enum { MODE_GOLDEN, MODE_FILTER } mode_t_;
+
+/* ---- filter runs: the schedule and the host twins ---- */
+#define SETTLE 600u
+#define NS 1000u
+#define ENTRIES 4u
+static const char *const entry_name[ENTRIES] = {"q16_raw", "q16", "f32_raw", "f32"};
+static const int entry_cmd[ENTRIES] = {MB_F_Q16_RAW, MB_F_Q16, MB_F_F32_RAW, MB_F_F32};
+
+typedef struct {
+    uint64_t sum, n, worst;
+    unsigned worst_at;
+    unsigned q_diff, flag_diff; /* samples whose quaternion / flags differ */
+    double max_abs;             /* float entries: largest |component difference| */
+} entry_stats_t;
+
+static struct {
+    avr_t *avr;
+    mode_t_ mode;
+    uint16_t mb_addr;
+    int announced;
+    int failed;              /* a protocol error (unexpected ring) */
+    uint64_t t_start, overhead;
+    int have_overhead;
+    /* golden */
+    unsigned k, g_diff, g_tol, g_n;
+    uint32_t digest;
+    /* filter */
+    unsigned step, entry;    /* step: 0 = init, 1 = nop calibration, 2.. = samples of entry */
+    unsigned first;          /* the first of the two entries of this image (0 Q16, 2 float) */
+    int last_cmd;
+    int16_t raw[6];
+    uint32_t dt;
+    entry_stats_t st[ENTRIES];
+    imuq_ahrs_q16_t hq, hqs;
+    imuq_ahrs_f32_t hf, hfs;
+    uint16_t sp_min;
+} R;
+
+static int32_t mb_get(unsigned w)
+{
+    const uint8_t *p = R.avr->data + R.mb_addr + 4u * w;
+    return (int32_t)((uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24));
+}
+
+static void mb_put(unsigned w, int32_t v)
+{
+    uint8_t *p = R.avr->data + R.mb_addr + 4u * w;
+    const uint32_t u = (uint32_t)v;
+    p[0] = (uint8_t)u; p[1] = (uint8_t)(u >> 8); p[2] = (uint8_t)(u >> 16); p[3] = (uint8_t)(u >> 24);
+}
+
+static uint32_t absdiff_u(int32_t x, int32_t y)
+{
+    return x > y ? (uint32_t)x - (uint32_t)y : (uint32_t)y - (uint32_t)x;
+}
+
+/* ---- golden ---- */
+static void golden_next(void)
+{
+    if (R.k >= golden_case_count) {
+        mb_put(MB_CMD, MB_STOP);
+        return;
+    }
+    mb_put(MB_CMD, MB_G_RUN);
+    mb_put(MB_G_OP, golden_cases[R.k].op);
+    for (unsigned i = 0; i < 8u; i++) mb_put(MB_G_IN + i, golden_cases[R.k].in[i]);
+}
+
+static void golden_result(void)
+{
+    const golden_case_t *c = &golden_cases[R.k];
+    int32_t host[9] = {0}, dev[9];
+    const unsigned n = run_case(c, host);
+    const unsigned dn = (unsigned)mb_get(MB_G_N);
+    int differs = dn != n, beyond = dn != c->n_out;
+    for (unsigned i = 0; i < 9u; i++) dev[i] = mb_get(MB_G_OUT + i);
+    for (unsigned i = 0; i < n && i < 9u; i++) {
+        if (dev[i] != host[i]) differs = 1;
+        if (absdiff_u(dev[i], c->out[i]) > c->tol) beyond = 1;
+        {
+            const uint32_t u = (uint32_t)dev[i];
+            for (unsigned b = 0; b < 4u; b++) { R.digest ^= (u >> (8u * b)) & 0xFFu; R.digest *= 16777619u; }
+        }
+    }
+    if (differs && R.g_diff < 5u) {
+        fprintf(stderr, "golden case %u (op %u): AVR", R.k, c->op);
+        for (unsigned i = 0; i < dn && i < 9u; i++) fprintf(stderr, " %" PRId32, dev[i]);
+        fprintf(stderr, ", host");
+        for (unsigned i = 0; i < n; i++) fprintf(stderr, " %" PRId32, host[i]);
+        fprintf(stderr, "\n");
+    }
+    R.g_diff += (unsigned)differs;
+    R.g_tol += (unsigned)beyond;
+    R.g_n++;
+    R.k++;
+}
+
+/* ---- filter ---- */
+static void sample_of(unsigned i, int16_t raw[6])
+{
+    for (unsigned j = 0; j < 6u; j++) raw[j] = motion_table[i % MOTION_N][j];
+}
+
+static void filter_next(void)
+{
+    const unsigned per = SETTLE + NS;
+    memset(R.raw, 0, sizeof R.raw);
+    R.dt = 0;
+    if (R.step == 0u) {
+        R.last_cmd = MB_F_INIT;
+    } else if (R.step == 1u) {
+        R.last_cmd = MB_F_NOP;
+    } else {
+        const unsigned s = R.step - 2u;
+        R.entry = R.first + s / per;
+        if (R.entry >= R.first + 2u) {
+            mb_put(MB_CMD, MB_STOP);
+            R.last_cmd = MB_STOP;
+            return;
+        }
+        sample_of(s % per, R.raw);
+        R.dt = s % per ? 1000u : 0u;
+        R.last_cmd = entry_cmd[R.entry];
+    }
+    mb_put(MB_CMD, R.last_cmd);
+    for (unsigned j = 0; j < 6u; j++) mb_put(MB_F_RAW + j, R.raw[j]);
+    mb_put(MB_F_DT, (int32_t)R.dt);
+}
+
+typedef union { float f; int32_t i; } fbits_t;
+
+static void filter_result(uint64_t cycles)
+{
+    const unsigned per = SETTLE + NS;
+    const int32_t dflags = mb_get(MB_F_FLAGS);
+    int32_t dq[4], hq[4];
+    uint32_t hfl = 0;
+    imuq_raw_t r;
+    for (unsigned j = 0; j < 4u; j++) dq[j] = mb_get(MB_F_Q + j);
+    if (R.last_cmd == MB_F_INIT) {
+        imuq_ahrs_init_q16(&R.hq, NULL);
+        imuq_ahrs_init_q16(&R.hqs, NULL);
+        imuq_ahrs_init_f32(&R.hf, NULL);
+        imuq_ahrs_init_f32(&R.hfs, NULL);
+        R.step++;
+        return;
+    }
+    if (R.last_cmd == MB_F_NOP) {
+        R.overhead = cycles;
+        R.have_overhead = 1;
+        R.step++;
+        return;
+    }
+    r = imuq_raw_from_counts(R.raw);
+    {
+        entry_stats_t *e = &R.st[R.entry];
+        const unsigned i = (R.step - 2u) % per;
+        int is_float = 0;
+        switch (R.last_cmd) {
+        case MB_F_Q16_RAW: {
+            hfl = imuq_ahrs_update_raw_q16(&R.hq, r, R.dt);
+            const imuq_quat_q16_t q = imuq_ahrs_get_quat_q16(&R.hq);
+            hq[0] = q.w; hq[1] = q.x; hq[2] = q.y; hq[3] = q.z;
+            break;
+        }
+        case MB_F_Q16: {
+            hfl = imuq_ahrs_update_q16(&R.hqs, imuq_gyro_raw_to_rate25(r, IMUQ_GYRO_2000DPS),
+                                       imuq_accel_raw_to_g_q16(r, IMUQ_ACCEL_16G), R.dt);
+            const imuq_quat_q16_t q = imuq_ahrs_get_quat_q16(&R.hqs);
+            hq[0] = q.w; hq[1] = q.x; hq[2] = q.y; hq[3] = q.z;
+            break;
+        }
+        default: {
+            imuq_quat_f32_t q;
+            if (R.last_cmd == MB_F_F32_RAW) {
+                hfl = imuq_ahrs_update_raw_f32(&R.hf, r, R.dt);
+                q = imuq_ahrs_get_quat_f32(&R.hf);
+            } else {
+                imuq_vec3_f32_t a;
+                a.x = (float)r.ax / 2048.0f; a.y = (float)r.ay / 2048.0f; a.z = (float)r.az / 2048.0f;
+                hfl = imuq_ahrs_update_f32(&R.hfs, imuq_gyro_raw_to_rads_f32(r, IMUQ_GYRO_2000DPS), a, R.dt);
+                q = imuq_ahrs_get_quat_f32(&R.hfs);
+            }
+            {
+                const float hv[4] = {q.w, q.x, q.y, q.z};
+                for (unsigned j = 0; j < 4u; j++) {
+                    fbits_t b;
+                    b.i = dq[j];
+                    const double d = fabs((double)b.f - (double)hv[j]);
+                    if (d > e->max_abs) e->max_abs = d;
+                    memcpy(&hq[j], &hv[j], sizeof hq[j]);
+                }
+            }
+            is_float = 1;
+            break;
+        }
+        }
+        if (memcmp(dq, hq, sizeof dq) != 0) {
+            if (!is_float && e->q_diff == 0u)
+                fprintf(stderr, "%s sample %u: AVR quaternion %" PRId32 " %" PRId32 " %" PRId32 " %" PRId32
+                        ", host %" PRId32 " %" PRId32 " %" PRId32 " %" PRId32 "\n", entry_name[R.entry], i,
+                        dq[0], dq[1], dq[2], dq[3], hq[0], hq[1], hq[2], hq[3]);
+            e->q_diff++;
+        }
+        if ((uint32_t)dflags != hfl) e->flag_diff++;
+        if (i >= SETTLE) {
+            const uint64_t c = cycles - R.overhead;
+            e->sum += c;
+            e->n++;
+            if (c > e->worst) { e->worst = c; e->worst_at = i - SETTLE; }
+        }
+    }
+    R.step++;
+}
+
+/* ---- the rings ---- */
+static void on_gpior12(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    (void)param;
+    avr->data[addr] = v;
+    if (addr == GPIOR1_ADDR) R.mb_addr = (uint16_t)((R.mb_addr & 0xFF00u) | v);
+    else R.mb_addr = (uint16_t)((R.mb_addr & 0x00FFu) | ((uint16_t)v << 8)), R.announced = 1;
+}
+
+static void on_gpior0(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    static uint64_t last_cycles;
+    (void)param;
+    avr->data[addr] = v;
+    if (!R.announced || (uint32_t)R.mb_addr + 4u * MB_WORDS > (uint32_t)avr->ramend + 1u) {
+        R.failed = 1;
+        return;
+    }
+    switch (v) {
+    case MB_RING_NEXT:
+        if (R.mode == MODE_GOLDEN) golden_next(); else filter_next();
+        last_cycles = 0;
+        break;
+    case MB_RING_START: R.t_start = avr->cycle; break;
+    case MB_RING_END: last_cycles = avr->cycle - R.t_start; break;
+    case MB_RING_RESULT:
+        if (R.mode == MODE_GOLDEN) golden_result(); else filter_result(last_cycles);
+        break;
+    default: R.failed = 1; break;
+    }
+}
+
+static int run(const char *elf)
+{
+    elf_firmware_t fw;
+    memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(elf, &fw) != 0) {
+        fprintf(stderr, "simavr_run: cannot read %s\n", elf);
+        return 2;
+    }
+    R.avr = avr_make_mcu_by_name("atmega328p");
+    if (!R.avr) { fprintf(stderr, "simavr_run: simavr has no atmega328p\n"); return 2; }
+    avr_init(R.avr);
+    R.avr->log = LOG_ERROR;
+    avr_load_firmware(R.avr, &fw);
+    R.avr->frequency = AVR_HZ;
+    avr_register_io_write(R.avr, GPIOR0_ADDR, on_gpior0, NULL);
+    avr_register_io_write(R.avr, GPIOR1_ADDR, on_gpior12, NULL);
+    avr_register_io_write(R.avr, GPIOR2_ADDR, on_gpior12, NULL);
+    R.sp_min = 0xFFFFu;
+    for (;;) {
+        const int st = avr_run(R.avr);
+        const uint16_t sp = (uint16_t)(R.avr->data[R_SPL] | (R.avr->data[R_SPH] << 8));
+        if (sp < R.sp_min) R.sp_min = sp;
+        if (st == cpu_Done) break;
+        if (st == cpu_Crashed || R.failed) {
+            fprintf(stderr, "simavr_run: the AVR program %s at cycle %" PRIu64 "\n",
+                    R.failed ? "broke the mailbox protocol" : "crashed", (uint64_t)R.avr->cycle);
+            return 2;
+        }
+        if (R.avr->cycle > MAX_CYCLES) {
+            fprintf(stderr, "simavr_run: no end after %llu cycles\n", (unsigned long long)MAX_CYCLES);
+            return 2;
+        }
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    int rc;
+    const char *elf = argv[2];
+    if (argc == 3 && strcmp(argv[1], "golden") == 0) {
+        R.mode = MODE_GOLDEN;
+    } else if ((argc == 4 || argc == 5) && strcmp(argv[1], "filter") == 0 &&
+               (strcmp(argv[2], "q16") == 0 || strcmp(argv[2], "f32") == 0)) {
+        R.mode = MODE_FILTER;
+        R.first = strcmp(argv[2], "q16") == 0 ? 0u : 2u;
+        elf = argv[3];
+    } else {
+        fprintf(stderr, "usage: simavr_run golden ELF | simavr_run filter q16|f32 ELF [JSON]\n");
+        return 2;
+    }
+    R.digest = 2166136261u;
+    rc = run(elf);
+    if (rc != 0) return rc;
+    if (R.mode == MODE_GOLDEN) {
+        const uint32_t host = golden_digest();
+        if (R.g_n != golden_case_count) {
+            fprintf(stderr, "golden vectors on the ATmega328P: %u of %u cases ran\n", R.g_n, golden_case_count);
+            return 2;
+        }
+        printf("golden vectors on the ATmega328P (simavr): %u cases, %u differ from the host build, %u beyond their "
+               "tolerance; digest %08" PRIx32 " (host %08" PRIx32 ")\n",
+               R.g_n, R.g_diff, R.g_tol, R.digest, host);
+        return R.g_diff == 0u && R.g_tol == 0u && R.digest == host ? 0 : 1;
+    }
+    {
+        int bad = 0;
+        FILE *js = NULL;
+        if (R.step != 2u + 2u * (SETTLE + NS) || !R.have_overhead) {
+            fprintf(stderr, "simavr_run: the filter run ended early (step %u)\n", R.step);
+            return 2;
+        }
+        if (argc > 4 && !(js = fopen(argv[4], "w"))) {
+            fprintf(stderr, "simavr_run: cannot write %s\n", argv[4]);
+            return 2;
+        }
+        if (js) fprintf(js, "{\"mcu\": \"atmega328p\", \"hz\": %u, \"samples\": %u, \"settle\": %u, "
+                            "\"ring_cycles\": %" PRIu64 ", \"stack_bytes\": %u, \"entries\": {",
+                        AVR_HZ, NS, SETTLE, R.overhead, (unsigned)(R.avr->ramend - R.sp_min));
+        for (unsigned e = R.first; e < R.first + 2u; e++) {
+            const entry_stats_t *s = &R.st[e];
+            const double mean = (double)s->sum / (double)s->n;
+            const int fl = e >= 2u;
+            printf("%-8s %9.1f cycles mean, %7" PRIu64 " worst (sample %u) = %6.0f us mean at 16 MHz; "
+                   "%u of %u quaternions %s, %u flags differ%s",
+                   entry_name[e], mean, s->worst, s->worst_at, mean / 16.0, s->q_diff, SETTLE + NS,
+                   fl ? "not bit-equal to the host's" : "differ from the host's", s->flag_diff, fl ? "" : "\n");
+            if (fl) printf(", largest difference %.3g\n", s->max_abs);
+            if (!fl && (s->q_diff || s->flag_diff)) bad = 1;
+            if (fl && (s->flag_diff || s->max_abs > 1e-3)) bad = 1;
+            if (js) fprintf(js, "%s\"%s\": {\"mean\": %.1f, \"worst\": %" PRIu64 ", \"quat_differ\": %u, "
+                                "\"flags_differ\": %u, \"max_abs_diff\": %.6g}",
+                            e != R.first ? ", " : "", entry_name[e], mean, s->worst, s->q_diff, s->flag_diff, s->max_abs);
+        }
+        printf("stack high-water mark %u B (RAMEND 0x%04x, lowest SP 0x%04x)\n",
+               (unsigned)(R.avr->ramend - R.sp_min), R.avr->ramend, R.sp_min);
+        if (js) { fprintf(js, "}}\n"); fclose(js); }
+        return bad;
+    }
+}
