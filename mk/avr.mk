@@ -21,10 +21,13 @@ $(AVR_BUILD)/libimuq.a: $(AVR_OBJS)
 # the AVR side of the mailbox tests
 $(AVR_BUILD)/golden.elf: tests/avr/avr_golden.c tests/vectors/golden_runner.c $(AVR_TEST_HDRS) $(AVR_BUILD)/libimuq.a
 	$(AVR_CC) $(AVR_CFLAGS) -Itests/vectors $< $(AVR_BUILD)/libimuq.a -Wl,--gc-sections -o $@
+# The filter alone is more AVR code than the Uno's 32 KB (docs/PERFORMANCE.md, AVR): the ATmega328P build is
+# linked with a 128 KB text region and run on simavr's ATmega1284P (same core, same cycles per instruction).
+AVR_BIG_TEXT := -Wl,--defsym=__TEXT_REGION_LENGTH__=128K
 $(AVR_BUILD)/filter-q16.elf: tests/avr/avr_filter.c $(AVR_TEST_HDRS) $(AVR_BUILD)/libimuq.a
-	$(AVR_CC) $(AVR_CFLAGS) $< $(AVR_BUILD)/libimuq.a -Wl,--gc-sections -o $@
+	$(AVR_CC) $(AVR_CFLAGS) $< $(AVR_BUILD)/libimuq.a -Wl,--gc-sections $(AVR_BIG_TEXT) -o $@
 $(AVR_BUILD)/filter-f32.elf: tests/avr/avr_filter.c $(AVR_TEST_HDRS) $(AVR_BUILD)/libimuq.a
-	$(AVR_CC) $(AVR_CFLAGS) -DAVR_FILTER_F32 $< $(AVR_BUILD)/libimuq.a -lm -Wl,--gc-sections -o $@
+	$(AVR_CC) $(AVR_CFLAGS) -DAVR_FILTER_F32 $< $(AVR_BUILD)/libimuq.a -lm -Wl,--gc-sections $(AVR_BIG_TEXT) -o $@
 # the host side: libsimavr + the host library
 $(AVR_BUILD)/simavr_run: tests/avr/simavr_run.c tests/vectors/golden_runner.c tests/vectors/golden.c bench/motion_table.h \
   $(AVR_TEST_HDRS) $(BUILD)/libimuq.a
@@ -39,6 +42,6 @@ test-avr-lib: $(AVR_BUILD)/libimuq.a
 test-avr-golden: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/golden.elf
 	$(AVR_BUILD)/simavr_run golden $(AVR_BUILD)/golden.elf
 test-avr-filter: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/filter-q16.elf $(AVR_BUILD)/filter-f32.elf
-	$(AVR_BUILD)/simavr_run filter q16 $(AVR_BUILD)/filter-q16.elf
-	$(AVR_BUILD)/simavr_run filter f32 $(AVR_BUILD)/filter-f32.elf
+	$(AVR_BUILD)/simavr_run --core atmega1284p filter q16 $(AVR_BUILD)/filter-q16.elf
+	$(AVR_BUILD)/simavr_run --core atmega1284p filter f32 $(AVR_BUILD)/filter-f32.elf
 TEST_TARGETS += test-avr-lib test-avr-golden test-avr-filter

@@ -648,7 +648,7 @@ PHASE void phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
                 e = rnd64(smul((int32_t)e, inv_sb), 20); /* normalised Q20 */
                 e = clamp64(e, -f->clip20, f->clip20);
                 for (j = 0; j < 3; j++) {
-                    h20[j] = f->h_y[6 * i + j] * 32;                            /* Q15 -> Q20 */
+                    h20[j] = (int32_t)f->h_y[6 * i + j] * 32;                        /* Q15 -> Q20 */
                     h20[3 + j] = mulr(f->h_y[6 * i + 3 + j], rho20, 10);        /* rad/s Q10 x s/rad Q20 */
                 }
                 kalman_scalar(f, h20, e, wv);
@@ -825,9 +825,9 @@ imuq_vec3_q16_t imuq_ahrs_get_gravity_q16(const imuq_ahrs_q16_t *f)
 imuq_vec3_q16_t imuq_ahrs_get_linear_accel_q16(const imuq_ahrs_q16_t *f)
 {
     imuq_vec3_q16_t g = imuq_ahrs_get_gravity_q16(f), l;
-    l.x = sat_sub(f->accel[0] * 32, g.x);
-    l.y = sat_sub(f->accel[1] * 32, g.y);
-    l.z = sat_sub(f->accel[2] * 32, g.z);
+    l.x = sat_sub((int32_t)f->accel[0] * 32, g.x);
+    l.y = sat_sub((int32_t)f->accel[1] * 32, g.y);
+    l.z = sat_sub((int32_t)f->accel[2] * 32, g.z);
     return l;
 }
 

@@ -7,8 +7,14 @@
 #include <stdint.h>
 
 /* round(x 2^q) of a real constant expression x, ties away from zero, as int64 (|x| 2^q < 2^52: exact in double):
- * folded at compile time, for the constants of the fixed-point code (stated as the value they stand for). */
+ * folded at compile time. Where double has fewer than 53 bits (avr-gcc: 32) the value would be wrong, so there
+ * FX_C does not compile: the library's constants are integer literals with their FX_C expression as comment (a
+ * host C program of the same FX_C gives the literal). */
+#if defined(__DBL_MANT_DIG__) && __DBL_MANT_DIG__ < 53
+#define FX_C(x, q) FX_C_needs_a_64_bit_double
+#else
 #define FX_C(x, q) ((int64_t)((x) >= 0 ? (x) * (double)((int64_t)1 << (q)) + 0.5 : (x) * (double)((int64_t)1 << (q)) - 0.5))
+#endif
 
 /* Always inlined (constant shift counts then become plain register moves; no __aeabi_llsl calls on M0). On AVR
  * (8-bit registers: every 64-bit step is eight instructions) left to the compiler, which keeps them out of line

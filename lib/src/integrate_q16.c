@@ -7,10 +7,11 @@
 
 /* round(2^51 / 10^6): D = dt_us * 2^36 / 10^6 = dt_us * C / 2^15, so that h[Q30] = rate25 * D / 2^32. */
 #define DT_SCALE 2251799814u
-/* tan(a)/a = 1 + a^2 (1/3 + a^2 (2/15 + a^2 17/315)): the coefficients in Q30. */
-#define TAN_C1 ((int32_t)FX_C(1.0 / 3.0, 30))
-#define TAN_C2 ((int32_t)FX_C(2.0 / 15.0, 30))
-#define TAN_C3 ((int32_t)FX_C(17.0 / 315.0, 30))
+/* tan(a)/a = 1 + a^2 (1/3 + a^2 (2/15 + a^2 17/315)): the coefficients in Q30 (integer literals, as every
+ * FX_C value here: exact where double has 32 bits too, AVR). */
+#define TAN_C1 INT32_C(357913941) /* FX_C(1.0 / 3.0, 30) */
+#define TAN_C2 INT32_C(143165577) /* FX_C(2.0 / 15.0, 30) */
+#define TAN_C3 INT32_C(57947971) /* FX_C(17.0 / 315.0, 30) */
 
 void imuq_fx_normalize4(int32_t q[4])
 {
@@ -35,10 +36,10 @@ void imuq_fx_normalize4(int32_t q[4])
         for (i = 0; i < 4; i++) n2 += fx_umul64(mag[i], mag[i]);
         x = (int32_t)(n2 >> 32); /* |q|^2 in Q28, in [0.25, 4) */
         /* 1/sqrt(x) by Newton from a seed chosen by range (x*y0^2 stays well inside (0, 3)) */
-        if (x >= 2 * Q28_ONE) y = (int32_t)FX_C(0.6, 28);
-        else if (x >= Q28_ONE) y = (int32_t)FX_C(0.85, 28);
-        else if (x >= Q28_ONE / 2) y = (int32_t)FX_C(1.2, 28);
-        else y = (int32_t)FX_C(1.7, 28);
+        if (x >= 2 * Q28_ONE) y = INT32_C(161061274); /* FX_C(0.6, 28) */
+        else if (x >= Q28_ONE) y = INT32_C(228170138); /* FX_C(0.85, 28) */
+        else if (x >= Q28_ONE / 2) y = INT32_C(322122547); /* FX_C(1.2, 28) */
+        else y = INT32_C(456340275); /* FX_C(1.7, 28) */
         for (k = 0; k < 6; k++) {
             int32_t xy2 = fx_mulr(fx_mulr(x, y, 28), y, 28);
             y = fx_mulr(y, 3 * Q28_ONE - xy2, 29);

@@ -92,7 +92,7 @@ imuq_q16_t imuq_sqrt_q16(imuq_q16_t a)
 #define HALF_PI_Q30 ((int64_t)1686629713)
 #define QUARTER_PI_Q30 ((int64_t)843314857)
 #define PI_Q30 ((int64_t)3373259426)
-#define TAN_PI_8_Q30 FX_C(0.41421356237309504880, 30) /* tan(pi/8) = sqrt 2 - 1 */
+#define TAN_PI_8_Q30 INT64_C(444758426) /* FX_C(0.41421356237309504880, 30): tan(pi/8) = sqrt 2 - 1 */
 
 
 void imuq_sincos_q46(int64_t x, int64_t *s_out, int64_t *c_out)
@@ -106,12 +106,13 @@ void imuq_sincos_q46(int64_t x, int64_t *s_out, int64_t *c_out)
     /* Taylor series to degree 11 (sin) / 12 (cos) on |r| <= pi/4: truncation < 1e-11 */
     int64_t s;
     {
-        /* sin r = r (1 - t/6 (1 - t/20 (1 - t/42 (1 - t/72 (1 - t/110 (1 - t/156)))))) */
-        static const int64_t inv_s[6] = {FX_C(1.0 / 156, 30), FX_C(1.0 / 110, 30), FX_C(1.0 / 72, 30),
-                                         FX_C(1.0 / 42, 30), FX_C(1.0 / 20, 30), FX_C(1.0 / 6, 30)};
+        /* sin r = r (1 - t/6 (1 - t/20 (1 - t/42 (1 - t/72 (1 - t/110 (1 - t/156)))))); the coefficients as
+         * FX_C(1.0 / n, 30) would give them, as integer literals (exact where double has 32 bits too, AVR) */
+        static const int64_t inv_s[6] = {INT64_C(6882960), INT64_C(9761289), INT64_C(14913081),
+                                         INT64_C(25565282), INT64_C(53687091), INT64_C(178956971)};
         /* cos r = 1 - t/2 (1 - t/12 (1 - t/30 (1 - t/56 (1 - t/90 (1 - t/132))))) */
-        static const int64_t inv_c[6] = {FX_C(1.0 / 132, 30), FX_C(1.0 / 90, 30), FX_C(1.0 / 56, 30),
-                                         FX_C(1.0 / 30, 30), FX_C(1.0 / 12, 30), FX_C(1.0 / 2, 30)};
+        static const int64_t inv_c[6] = {INT64_C(8134408), INT64_C(11930465), INT64_C(19173961),
+                                         INT64_C(35791394), INT64_C(89478485), INT64_C(536870912)};
         int64_t hs = IMUQ_Q30_ONE, hc = IMUQ_Q30_ONE;
         for (int i = 0; i < 6; i++) {
             hs = IMUQ_Q30_ONE - fx_mul_q30(fx_mul_q30(t, inv_s[i]), hs);
@@ -149,9 +150,9 @@ int64_t imuq_atan_ratio_q30(uint64_t num, uint64_t den)
     }
     /* |t| <= tan(pi/8): atan t = t (1 - s/3 + s^2/5 - ...), 11 terms: truncation < 2^-33 */
     static const int64_t coef[11] = {
-        FX_C(1.0, 30), FX_C(-1.0 / 3, 30), FX_C(1.0 / 5, 30), FX_C(-1.0 / 7, 30), FX_C(1.0 / 9, 30),
-        FX_C(-1.0 / 11, 30), FX_C(1.0 / 13, 30), FX_C(-1.0 / 15, 30), FX_C(1.0 / 17, 30), FX_C(-1.0 / 19, 30),
-        FX_C(1.0 / 21, 30)}; /* (-1)^k / (2k+1) */
+        INT64_C(1073741824), INT64_C(-357913941), INT64_C(214748365), INT64_C(-153391689), INT64_C(119304647),
+        INT64_C(-97612893), INT64_C(82595525), INT64_C(-71582788), INT64_C(63161284), INT64_C(-56512728),
+        INT64_C(51130563)}; /* FX_C((-1)^k / (2k+1), 30) */
     const int64_t s2 = fx_mul_q30(t, t);
     int64_t h = coef[10];
     for (int i = 9; i >= 0; i--) h = coef[i] + fx_mul_q30(s2, h);

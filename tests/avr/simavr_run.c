@@ -6,6 +6,10 @@
  *                                    rate25/Q16 g or rad/s/g) on bench/motion_table.h: the Q16 twin bit for bit
  *                                    (quaternion and flags), the float twin's flags and largest difference; cycles
  *                                    per update (mean, worst) and the stack's high-water mark, optionally as JSON
+ *   --core NAME first: another simavr core than atmega328p (an image of ATmega328P code linked with a larger text
+ *                                    region runs on atmega1284p: the same AVR core and 16-bit PC, so the same
+ *                                    cycles per instruction, with 128 KB of flash)
+ * The stack's high-water mark is the SP the start-up code set (seen after the first 32 cycles) less the lowest SP.
  * Exit status: 0 all equal, 1 a difference, 2 the run itself failed (ELF, crash, no end). */
 #include <inttypes.h>
 #include <math.h>
@@ -63,7 +67,8 @@ static struct {
     entry_stats_t st[ENTRIES];
     imuq_ahrs_q16_t hq, hqs;
     imuq_ahrs_f32_t hf, hfs;
-    uint16_t sp_min;
+    uint16_t sp_min, sp_top;
+    const char *core;
 } R;
 
 static int32_t mb_get(unsigned w)
@@ -283,8 +288,8 @@ static int run(const char *elf)
         fprintf(stderr, "simavr_run: cannot read %s\n", elf);
         return 2;
     }
-    R.avr = avr_make_mcu_by_name("atmega328p");
-    if (!R.avr) { fprintf(stderr, "simavr_run: simavr has no atmega328p\n"); return 2; }
+    R.avr = avr_make_mcu_by_name(R.core);
+    if (!R.avr) { fprintf(stderr, "simavr_run: simavr has no %s\n", R.core); return 2; }
     avr_init(R.avr);
     R.avr->log = LOG_ERROR;
     avr_load_firmware(R.avr, &fw);
@@ -296,7 +301,8 @@ static int run(const char *elf)
     for (;;) {
         const int st = avr_run(R.avr);
         const uint16_t sp = (uint16_t)(R.avr->data[R_SPL] | (R.avr->data[R_SPH] << 8));
-        if (sp < R.sp_min) R.sp_min = sp;
+        if (R.avr->cycle < 32u) R.sp_top = sp;
+        else if (sp < R.sp_min) R.sp_min = sp;
         if (st == cpu_Done) break;
         if (st == cpu_Crashed || R.failed) {
             fprintf(stderr, "simavr_run: the AVR program %s at cycle %" PRIu64 "\n",
@@ -314,7 +320,14 @@ static int run(const char *elf)
 int main(int argc, char **argv)
 {
     int rc;
-    const char *elf = argv[2];
+    const char *elf;
+    R.core = "atmega328p";
+    if (argc > 2 && strcmp(argv[1], "--core") == 0) {
+        R.core = argv[2];
+        argc -= 2;
+        argv += 2;
+    }
+    elf = argc > 2 ? argv[2] : "";
     if (argc == 3 && strcmp(argv[1], "golden") == 0) {
         R.mode = MODE_GOLDEN;
     } else if ((argc == 4 || argc == 5) && strcmp(argv[1], "filter") == 0 &&
@@ -351,9 +364,9 @@ int main(int argc, char **argv)
             fprintf(stderr, "simavr_run: cannot write %s\n", argv[4]);
             return 2;
         }
-        if (js) fprintf(js, "{\"mcu\": \"atmega328p\", \"hz\": %u, \"samples\": %u, \"settle\": %u, "
+        if (js) fprintf(js, "{\"code\": \"atmega328p\", \"core\": \"%s\", \"hz\": %u, \"samples\": %u, \"settle\": %u, "
                             "\"ring_cycles\": %" PRIu64 ", \"stack_bytes\": %u, \"entries\": {",
-                        AVR_HZ, NS, SETTLE, R.overhead, (unsigned)(R.avr->ramend - R.sp_min));
+                        R.core, AVR_HZ, NS, SETTLE, R.overhead, (unsigned)(R.sp_top - R.sp_min));
         for (unsigned e = R.first; e < R.first + 2u; e++) {
             const entry_stats_t *s = &R.st[e];
             const double mean = (double)s->sum / (double)s->n;
@@ -369,8 +382,8 @@ int main(int argc, char **argv)
                                 "\"flags_differ\": %u, \"max_abs_diff\": %.6g}",
                             e != R.first ? ", " : "", entry_name[e], mean, s->worst, s->q_diff, s->flag_diff, s->max_abs);
         }
-        printf("stack high-water mark %u B (RAMEND 0x%04x, lowest SP 0x%04x)\n",
-               (unsigned)(R.avr->ramend - R.sp_min), R.avr->ramend, R.sp_min);
+        printf("stack high-water mark %u B (SP from 0x%04x down to 0x%04x; %s core)\n",
+               (unsigned)(R.sp_top - R.sp_min), R.sp_top, R.sp_min, R.core);
         if (js) { fprintf(js, "}}\n"); fclose(js); }
         return bad;
     }
