@@ -32,13 +32,13 @@
  * hardware MUL) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
  * copies cost ~1.5 KB of the 16 KB M0 image for ~5 instructions of call overhead each); elsewhere the compiler
  * emits one UMULL/MUL inline. */
-#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
 static __attribute__((noinline, unused)) uint64_t fx_umul64(uint32_t a, uint32_t b)
 #else
 FX_INLINE uint64_t fx_umul64(uint32_t a, uint32_t b)
 #endif
 {
-#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
+#if defined(__ARM_ARCH_6M__)
     uint32_t al = a & 0xFFFFu, ah = a >> 16, bl = b & 0xFFFFu, bh = b >> 16;
     uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
     uint32_t mid = lh + (ll >> 16);          /* <= 0xFFFE0001 + 0xFFFF: no overflow */
@@ -85,14 +85,34 @@ FX_INLINE int32_t fx_round64(int64_t x, unsigned n)
     return (int32_t)(((uint64_t)x + half) >> n);
 }
 
+#if defined(__AVR__)
+/* u >> n (n < 32) on AVR, which has no barrel shifter (a variable shift is a loop of n one-bit steps of four
+ * bytes): the byte steps first, then at most 7 bit steps. */
+static inline uint32_t fx_shr32(uint32_t u, unsigned n)
+{
+    if (n & 16u) u >>= 16;
+    if (n & 8u) u >>= 8;
+    return u >> (n & 7u);
+}
+#endif
+
 /* round(x / 2^n), ties away from zero, for signed 32-bit x (1 <= n <= 31). */
 FX_INLINE int32_t fx_round32(int32_t x, unsigned n)
 {
-    uint32_t half = (uint32_t)1 << (n - 1);
-    if (x < 0) {
-        return -(int32_t)((fx_uabs(x) + half) >> n);
+#if defined(__AVR__)
+    /* the same value: floor(|x| / 2^(n-1)) + 1, halved (no variable left shift either) */
+    const uint32_t m = (fx_shr32(fx_uabs(x), n - 1u) + 1u) >> 1;
+    return x < 0 ? -(int32_t)m : (int32_t)m;
+#endif
+#if !defined(__AVR__)
+    {
+        uint32_t half = (uint32_t)1 << (n - 1);
+        if (x < 0) {
+            return -(int32_t)((fx_uabs(x) + half) >> n);
+        }
+        return (int32_t)(((uint32_t)x + half) >> n);
     }
-    return (int32_t)(((uint32_t)x + half) >> n);
+#endif
 }
 
 /* round(x / 2^n) with ties up, floor((x + 2^(n-1)) / 2^n), branch-free for the per-sample sums (2 <= n <= 30;

@@ -71,7 +71,7 @@ void imuq_integrate_init_q16(imuq_integrate_q16_t *s, imuq_quat_q16_t q0)
  * __aeabi_lmul and no call) */
 FX_INLINE int64_t smul64_inline(int32_t a, int32_t b)
 {
-#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
+#if defined(__ARM_ARCH_6M__)
     uint32_t ua = fx_uabs(a), ub = fx_uabs(b);
     uint32_t al = ua & 0xFFFFu, ah = ua >> 16, bl = ub & 0xFFFFu, bh = ub >> 16;
     uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
