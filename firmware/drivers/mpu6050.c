@@ -4,13 +4,17 @@
 
 #include "mpu6050_regs.h"
 
+#ifndef MPU6050_DEFAULT_SMPLRT_DIV
+#define MPU6050_DEFAULT_SMPLRT_DIV 0 /* 1 kHz; a slower board sets its own (the Arduino library: 50 Hz) */
+#endif
+
 void mpu6050_config_default(mpu6050_config_t *cfg)
 {
     cfg->addr7 = MPU6050_ADDR_AD0_LOW;
     cfg->gyro_fs = 3;
     cfg->accel_fs = 3;
     cfg->dlpf_cfg = 1;
-    cfg->smplrt_div = 0;
+    cfg->smplrt_div = MPU6050_DEFAULT_SMPLRT_DIV;
     cfg->timeout_us = 2000;
 }
 

@@ -1,0 +1,27 @@
+/* The device firmware's build settings on Arduino (AVR at 16 MHz): included first by every device source of the
+ * generated library (mk/arduino.mk), before the firmware's own defaults. */
+#ifndef IMUQ_ARDUINO_CONFIG_H
+#define IMUQ_ARDUINO_CONFIG_H
+
+/* 50 Hz samples: the Q16 update's worst case on an ATmega (the estimator block, docs/PERFORMANCE.md) is below
+ * the 20 ms period with the sensor read and the frames, so no sample is missed and a replay is bit for bit */
+#ifndef MPU6050_DEFAULT_SMPLRT_DIV
+#define MPU6050_DEFAULT_SMPLRT_DIV 19
+#endif
+#ifndef FW_OUTPUT_RATE_HZ
+#define FW_OUTPUT_RATE_HZ 50u
+#endif
+/* the MPU-6050's INT (data ready, active high) on an external-interrupt pin: 2 on the Uno and the Mega */
+#ifndef IMUQ_INT_PIN
+#define IMUQ_INT_PIN 2
+#endif
+/* 500000 baud is exact at 16 MHz (U2X, UBRR 3); imuq stream --baud 500000 */
+#ifndef IMUQ_BAUD
+#define IMUQ_BAUD 500000UL
+#endif
+/* the TX ring in front of Serial: room for the periodic frames plus the answers kept free for commands */
+#ifndef IMUQ_TX_RING
+#define IMUQ_TX_RING 512u
+#endif
+
+#endif

@@ -1,0 +1,33 @@
+# The Arduino library generated into build/arduino/imuq/ (scripts/gen-arduino-lib.sh) and its sketches built with
+# Debian's arduino-mk against the real Arduino AVR core: ImuqRollPitchYaw for the Uno and the Mega 2560,
+# ImuqStream (the device firmware: ~54 KB of AVR code with the Q16 filter) for the Mega 2560.
+ARDUINO_OUT := $(BUILD)/arduino
+ARDUINO_LIB := $(ARDUINO_OUT)/imuq
+ARDUINO_STAMP := $(ARDUINO_LIB)/library.properties
+ARDUINO_INPUTS := $(wildcard arduino/*.in arduino/src/*.h arduino/src/device/* arduino/examples/*/*.ino) \
+  $(wildcard lib/include/imuq/*.h lib/src/*.c lib/src/*.h) firmware/app/app.c firmware/app/app.h firmware/app/link.c \
+  firmware/app/link.h firmware/drivers/mpu6050.c firmware/drivers/mpu6050.h firmware/drivers/mpu6050_regs.h \
+  firmware/hal.h scripts/gen-arduino-lib.sh LICENSE
+$(ARDUINO_STAMP): $(ARDUINO_INPUTS)
+	@bash scripts/gen-arduino-lib.sh $(ARDUINO_LIB)
+
+# $(call arduino_sketch,Sketch,board): build/arduino/sketches/<Sketch>-<board>/<Sketch>_.elf
+define arduino_sketch
+$(ARDUINO_OUT)/sketches/$(1)-$(2)/$(1)_.elf: $(ARDUINO_STAMP) arduino/sketch.mk $(DEPS_STAMP)
+	@rm -rf $$(@D)
+	$$(MAKE) -s -C $(ARDUINO_LIB)/examples/$(1) -f $(ROOT)/arduino/sketch.mk BOARD_TAG=$(2) OBJDIR=$$(@D) \
+	  USER_LIB_PATH=$(ARDUINO_OUT) >$$(@D).log 2>&1 || { tail -30 $$(@D).log >&2; exit 1; }
+endef
+ARDUINO_SKETCHES := ImuqRollPitchYaw-uno ImuqRollPitchYaw-mega ImuqStream-mega
+$(eval $(call arduino_sketch,ImuqRollPitchYaw,uno))
+$(eval $(call arduino_sketch,ImuqRollPitchYaw,mega))
+$(eval $(call arduino_sketch,ImuqStream,mega))
+ARDUINO_ELFS := $(foreach s,$(ARDUINO_SKETCHES),$(ARDUINO_OUT)/sketches/$(s)/$(firstword $(subst -, ,$(s)))_.elf)
+
+.PHONY: arduino-lib test-arduino
+arduino-lib: $(ARDUINO_STAMP)
+# every sketch builds (a sketch that does not fit its chip fails to link); flash = text + data, RAM = data + bss
+test-arduino: $(ARDUINO_ELFS)
+	@for e in $(ARDUINO_ELFS); do \
+	  avr-size $$e | awk -v n=$$(basename $$(dirname $$e)) 'NR==2 {printf "%-24s flash %6d B, static RAM %5d B\n", n, $$1+$$2, $$2+$$3}'; done
+TEST_TARGETS += test-arduino
