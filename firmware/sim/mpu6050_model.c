@@ -73,6 +73,8 @@ void mpu6050_model_init(mpu6050_model_t *m, const sim_profile_t *profile, uint8_
     }
     m->seg = 0;
     m->rate_seg = 0;
+    m->rate_sum[0] = m->rate_sum[1] = m->rate_sum[2] = 0;
+    m->rate_n = 0;
     m->steps = 0;
     m->lcg = profile->seed;
     m->ptr = 0;
@@ -129,6 +131,12 @@ static void step_physics(mpu6050_model_t *m)
     r[3] = mulq30(a[0], b[3]) + mulq30(a[1], b[2]) - mulq30(a[2], b[1]) + mulq30(a[3], b[0]);
     m->steps++;
     m->rate_seg = m->seg;
+    if (m->rate_n < 1024u) { /* a sample comes every 256 steps at most: never reached */
+        for (unsigned i = 0; i < 3u; i++) {
+            m->rate_sum[i] += m->profile->segments[m->seg].rate_mdps[i]; /* 1024 x 2e6 < 2^31 */
+        }
+        m->rate_n++;
+    }
     if ((m->steps & 63u) == 0u) {
         /* first-order Newton step towards |q| = 1: q *= (3 - |q|^2) / 2 */
         int32_t n2 = mulq30(r[0], r[0]) + mulq30(r[1], r[1]) + mulq30(r[2], r[2]) + mulq30(r[3], r[3]);
@@ -170,8 +178,17 @@ static void latch_sample(mpu6050_model_t *m)
     g[2] = mulq30(q[0], q[0]) - mulq30(q[1], q[1]) - mulq30(q[2], q[2]) + mulq30(q[3], q[3]);
     unsigned afs = (m->regs[MPU6050_REG_ACCEL_CONFIG] >> 3) & 3u;
     unsigned fs = (m->regs[MPU6050_REG_GYRO_CONFIG] >> 3) & 3u;
-    /* the rate reported is the one of the step just taken */
+    /* the rate reported is the mean of the steps since the last sample, rounded (ties away from zero): at 1 kHz
+     * the one step just taken; at a lower rate what the gyro's low-pass passes, so that the rate times the sample
+     * period is the angle turned, as with the real chip */
     const sim_segment_t *s = &m->profile->segments[m->rate_seg];
+    int32_t rate[3];
+    for (unsigned i = 0; i < 3u; i++) {
+        const int32_t n = m->rate_n, v = m->rate_sum[i];
+        rate[i] = n <= 1 ? (n == 1 ? v : s->rate_mdps[i]) : (v >= 0 ? (v + n / 2) / n : -((-v + n / 2) / n));
+        m->rate_sum[i] = 0;
+    }
+    m->rate_n = 0;
     /* zero-rate output still settling after wake-up: MPU6050_MODEL_SETTLE_MDPS decaying linearly to 0 */
     int32_t settle = 0;
     if (m->awake_ms < MPU6050_MODEL_SETTLE_MS) {
@@ -184,7 +201,7 @@ static void latch_sample(mpu6050_model_t *m)
         acc[i] = shr_round(g[i], 16u + afs) + noise(m, m->profile->accel_noise);
     }
     for (unsigned i = 0; i < 3u; i++) {
-        gyr[i] = gyro_counts(s->rate_mdps[i] + m->profile->gyro_bias_mdps[i] + settle, fs) +
+        gyr[i] = gyro_counts(rate[i] + m->profile->gyro_bias_mdps[i] + settle, fs) +
                  noise(m, m->profile->gyro_noise);
     }
     uint8_t *d = &m->regs[MPU6050_REG_ACCEL_XOUT_H];
@@ -203,6 +220,8 @@ bool mpu6050_model_tick(mpu6050_model_t *m)
     step_physics(m);
     if (m->regs[MPU6050_REG_PWR_MGMT_1] & MPU6050_PWR1_SLEEP) {
         m->awake_ms = 0;
+        m->rate_sum[0] = m->rate_sum[1] = m->rate_sum[2] = 0;
+        m->rate_n = 0;
         return false;
     }
     if (m->awake_ms < 0xFFFFFFFFu) {

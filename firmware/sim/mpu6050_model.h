@@ -41,7 +41,10 @@ typedef struct {
     int32_t dq[4];    /* rotation of one 1 ms step of the current segment, Q2.30 */
     uint16_t seg;     /* current segment */
     uint16_t seg_left_ms;
-    uint16_t rate_seg; /* segment of the step just taken (its rate is what the gyro reports) */
+    uint16_t rate_seg; /* segment of the step just taken */
+    int32_t rate_sum[3]; /* the steps' rates since the last sample (mdps): the gyro reports their mean, as its
+                            low-pass does (one step per sample at 1 kHz: the step's own rate) */
+    uint16_t rate_n;
     uint32_t steps;   /* physics steps (ms) since init */
     uint32_t lcg;
     uint16_t sample_wait_ms;
