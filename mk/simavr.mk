@@ -1,6 +1,6 @@
 # The Arduino board in simavr (tests/avr/simavr_board.c): a sketch's ELF on the ATmega2560 / ATmega328P with the
 # project's simulated MPU-6050 (firmware/sim) on TWI and UART0 on a pty; the e2e test streams from ImuqStream
-# with imuq log / stream, replays the raw log and scores it (tests/e2e/test_arduino_simavr.py).
+# with imuq log / stream, replays the raw log and scores it (tests/arduino/test_arduino_simavr.py).
 SIMAVR_BOARD := $(AVR_BUILD)/simavr_board
 $(SIMAVR_BOARD): tests/avr/simavr_board.c firmware/sim/mpu6050_model.c firmware/sim/mpu6050_model.h $(FW_PROFILES_H) \
   $(BUILD)/libimuq.a $(DEPS_STAMP)
@@ -10,5 +10,5 @@ $(SIMAVR_BOARD): tests/avr/simavr_board.c firmware/sim/mpu6050_model.c firmware/
 
 .PHONY: test-arduino-sim
 test-arduino-sim: $(SIMAVR_BOARD) $(ARDUINO_OUT)/sketches/ImuqStream-mega/ImuqStream_.elf $(VENV_STAMP)
-	$(VPY) -m pytest -q tests/e2e/test_arduino_simavr.py
+	$(VPY) -m pytest -q tests/arduino/test_arduino_simavr.py
 TEST_TARGETS += test-arduino-sim

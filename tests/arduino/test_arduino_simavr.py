@@ -17,10 +17,11 @@ from typing import List, Optional, Tuple
 import numpy as np
 import pytest
 
-import fwcheck
-from conftest import ROOT
-from imuq import eval as ev
-from imuq import fwprofile
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "e2e"))  # fwcheck: the firmware e2e tests' log and replay checks
+import fwcheck  # noqa: E402
+from imuq import eval as ev  # noqa: E402
+from imuq import fwprofile  # noqa: E402
 
 BOARD_BIN = ROOT / "build" / "avr" / "simavr_board"
 ELF = ROOT / "build" / "arduino" / "sketches" / "ImuqStream-mega" / "ImuqStream_.elf"
