@@ -10,4 +10,6 @@ BOARD_SUB := atmega2560
 endif
 # avr-libc 2.0's float.h lacks DECIMAL_DIG, which the core's WString.cpp uses (AVR's double: 32 bits)
 CPPFLAGS += -DDECIMAL_DIG=9
+# (make bench-avr: the sizes of a sketch too large for its chip, linked with larger memory regions)
+LDFLAGS += $(IMUQ_EXTRA_LDFLAGS)
 include /usr/share/arduino/Arduino.mk

@@ -2,6 +2,7 @@
 # Debian's arduino-mk against the real Arduino AVR core: ImuqRollPitchYaw for the Uno and the Mega 2560,
 # ImuqStream (the device firmware: ~54 KB of AVR code with the Q16 filter) for the Mega 2560.
 ARDUINO_OUT := $(BUILD)/arduino
+comma := ,
 ARDUINO_LIB := $(ARDUINO_OUT)/imuq
 ARDUINO_STAMP := $(ARDUINO_LIB)/library.properties
 ARDUINO_INPUTS := $(wildcard arduino/*.in arduino/src/*.h arduino/src/device/* arduino/examples/*/*.ino) \
@@ -11,17 +12,19 @@ ARDUINO_INPUTS := $(wildcard arduino/*.in arduino/src/*.h arduino/src/device/* a
 $(ARDUINO_STAMP): $(ARDUINO_INPUTS)
 	@bash scripts/gen-arduino-lib.sh $(ARDUINO_LIB)
 
-# $(call arduino_sketch,Sketch,board): build/arduino/sketches/<Sketch>-<board>/<Sketch>_.elf
+# $(call arduino_sketch,Sketch,board[,suffix,extra ldflags]): build/arduino/sketches/<Sketch>-<board><suffix>/<Sketch>_.elf
 define arduino_sketch
-$(ARDUINO_OUT)/sketches/$(1)-$(2)/$(1)_.elf: $(ARDUINO_STAMP) arduino/sketch.mk $(DEPS_STAMP)
+$(ARDUINO_OUT)/sketches/$(1)-$(2)$(3)/$(1)_.elf: $(ARDUINO_STAMP) arduino/sketch.mk $(DEPS_STAMP)
 	@rm -rf $$(@D)
 	$$(MAKE) -s -C $(ARDUINO_LIB)/examples/$(1) -f $(ROOT)/arduino/sketch.mk BOARD_TAG=$(2) OBJDIR=$$(@D) \
-	  USER_LIB_PATH=$(ARDUINO_OUT) >$$(@D).log 2>&1 || { tail -30 $$(@D).log >&2; exit 1; }
+	  USER_LIB_PATH=$(ARDUINO_OUT) IMUQ_EXTRA_LDFLAGS="$(4)" >$$(@D).log 2>&1 || { tail -30 $$(@D).log >&2; exit 1; }
 endef
 ARDUINO_SKETCHES := ImuqRollPitchYaw-uno ImuqRollPitchYaw-mega ImuqStream-mega
 $(eval $(call arduino_sketch,ImuqRollPitchYaw,uno))
 $(eval $(call arduino_sketch,ImuqRollPitchYaw,mega))
 $(eval $(call arduino_sketch,ImuqStream,mega))
+# what ImuqStream would need on the Uno (it does not fit: make bench-avr reports the sizes)
+$(eval $(call arduino_sketch,ImuqStream,uno,-oversize,-Wl$(comma)--defsym=__TEXT_REGION_LENGTH__=128K$(comma)--defsym=__DATA_REGION_LENGTH__=0xFFA0))
 ARDUINO_ELFS := $(foreach s,$(ARDUINO_SKETCHES),$(ARDUINO_OUT)/sketches/$(s)/$(firstword $(subst -, ,$(s)))_.elf)
 
 .PHONY: arduino-lib test-arduino

@@ -12,3 +12,10 @@ $(SIMAVR_BOARD): tests/avr/simavr_board.c firmware/sim/mpu6050_model.c firmware/
 test-arduino-sim: $(SIMAVR_BOARD) $(ARDUINO_OUT)/sketches/ImuqStream-mega/ImuqStream_.elf $(VENV_STAMP)
 	$(VPY) -m pytest -q tests/arduino/test_arduino_simavr.py
 TEST_TARGETS += test-arduino-sim
+
+# AVR figures for docs/PERFORMANCE.md: filter cycles on the ATmega328P core, sketch flash / RAM / stack
+.PHONY: bench-avr
+bench-avr: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/filter-q16.elf $(AVR_BUILD)/filter-f32.elf $(SIMAVR_BOARD) \
+  $(ARDUINO_ELFS) $(ARDUINO_OUT)/sketches/ImuqStream-uno-oversize/ImuqStream_.elf $(VENV_STAMP)
+	$(VPY) bench/avr_bench.py $(BUILD)
+BENCH_TARGETS += bench-avr

@@ -21,7 +21,11 @@
 #endif
 /* the TX ring in front of Serial: room for the periodic frames plus the answers kept free for commands */
 #ifndef IMUQ_TX_RING
+#if defined(__AVR_ATmega328P__)
+#define IMUQ_TX_RING 256u /* 2 KB of RAM */
+#else
 #define IMUQ_TX_RING 512u
+#endif
 #endif
 
 #endif
