@@ -10,6 +10,7 @@ import re
 import subprocess
 import sys
 import threading
+import tty
 from pathlib import Path
 from typing import Dict, List, Tuple
 
@@ -48,6 +49,7 @@ def board_stack(build: Path, elf: Path, mcu: str, seconds: float) -> int:
 
     def drain() -> None:
         fd = os.open(pty, os.O_RDONLY | os.O_NOCTTY | os.O_NONBLOCK)
+        tty.setraw(fd)  # no echo of the board's bytes back into its receiver
         try:
             while not stop.is_set():
                 try:

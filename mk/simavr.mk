@@ -9,7 +9,8 @@ $(SIMAVR_BOARD): tests/avr/simavr_board.c firmware/sim/mpu6050_model.c firmware/
 	  $< firmware/sim/mpu6050_model.c $(BUILD)/libimuq.a -lsimavr -lsimavrparts -lpthread -lutil -lm -o $@
 
 .PHONY: test-arduino-sim
-test-arduino-sim: $(SIMAVR_BOARD) $(ARDUINO_OUT)/sketches/ImuqStream-mega/ImuqStream_.elf $(VENV_STAMP)
+test-arduino-sim: $(SIMAVR_BOARD) $(ARDUINO_OUT)/sketches/ImuqStream-mega/ImuqStream_.elf \
+  $(ARDUINO_OUT)/sketches/ImuqRollPitchYaw-uno/ImuqRollPitchYaw_.elf $(VENV_STAMP)
 	$(VPY) -m pytest -q tests/arduino/test_arduino_simavr.py
 TEST_TARGETS += test-arduino-sim
 

@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import time
+import tty
 from pathlib import Path
 from typing import List, Optional, Tuple
 
@@ -56,7 +57,7 @@ class SimBoard:
         if self.proc.poll() is None:
             self.proc.terminate()
         out, err = self.proc.communicate(timeout=30)
-        assert "CRASHED" not in out, out
+        assert "CRASHED" not in out and self.proc.returncode == 0, (self.proc.returncode, out, err)
         return out + err
 
 
@@ -197,3 +198,58 @@ def test_attitude_against_the_profile_truth(logged) -> None:
     print("\narduino-atmega2560 (simavr) vs truth:", {k: round(v, 3) for k, v in m.items()})
     assert m["inclination_rms_deg"] < 0.5 and m["inclination_max_deg"] < 1.5, m
     assert m["total_rms_deg"] < 1.0, m
+
+
+UNO_ELF = ROOT / "build" / "arduino" / "sketches" / "ImuqRollPitchYaw-uno" / "ImuqRollPitchYaw_.elf"
+
+
+def _euler_deg(q) -> Tuple[float, float]:
+    w, x, y, z = q
+    roll = np.degrees(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+    pitch = np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1, 1)))
+    return float(roll), float(pitch)
+
+
+def test_roll_pitch_yaw_sketch_on_the_simulated_uno() -> None:
+    """ImuqRollPitchYaw (the float twin, polled at 100 Hz) on the ATmega328P with the same chip model: its lines
+    while the profile is still (the first 1.2 s) give the profile's initial roll and pitch, then it follows the
+    motion."""
+    if not UNO_ELF.exists():
+        pytest.fail(f"{UNO_ELF} is missing: run 'make test-arduino-sim' (it builds it first)")
+    p = subprocess.Popen([str(BOARD_BIN), "--mcu", "atmega328p", "--profile", "test", "--seconds", "3",
+                          str(UNO_ELF)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout is not None
+        pty = next(ln.split()[1] for ln in p.stdout if ln.startswith("pty "))
+        fd = os.open(pty, os.O_RDONLY | os.O_NOCTTY)
+        tty.setraw(fd)  # no echo back into the board's receiver
+        buf = b""
+        try:
+            while True:
+                try:
+                    chunk = os.read(fd, 4096)
+                except OSError:  # the board ended: the pty is gone
+                    break
+                if not chunk:
+                    break
+                buf += chunk
+        finally:
+            os.close(fd)
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate(timeout=10)
+    assert p.returncode == 0, (out, err)
+    lines = buf.decode("ascii", "replace").replace("\r", "").splitlines()
+    assert "roll,pitch,yaw" in lines and not any(ln.startswith("# ") for ln in lines), lines[:5]
+    rows = [tuple(float(v) for v in ln.split(",")) for ln in lines[lines.index("roll,pitch,yaw") + 1:]
+            if ln.count(",") == 2]
+    assert len(rows) >= 25, lines  # ten a second over ~2.9 s
+    roll0, pitch0 = _euler_deg(fwprofile.load("test").q0)
+    still = rows[3:10]  # 0.4 .. 1.0 s: settled, before the first move at 1.2 s
+    for r, pt, _ in still:
+        assert abs(r - roll0) < 1.0 and abs(pt - pitch0) < 1.0, (still, roll0, pitch0)
+    assert max(abs(r - roll0) for r, _, _ in rows[14:]) > 10.0, rows  # the 90 deg/s roll from 1.2 s on
+    print(f"\nImuqRollPitchYaw on the simulated Uno: {len(rows)} lines, still at {still[-1]} "
+          f"(profile: {roll0:.1f}, {pitch0:.1f}); {out.strip().splitlines()[-1]}")

@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <avr_ioport.h>
 #include <avr_twi.h>
@@ -191,5 +192,7 @@ int main(int argc, char **argv)
            "(SP from 0x%04x down to 0x%04x)%s\n",
            (double)B.avr->cycle / AVR_HZ, (uint64_t)B.avr->cycle, B.pulses, (unsigned)(B.sp_top - B.sp_min), B.sp_top,
            B.sp_min, B.avr->state == cpu_Crashed ? ", CRASHED" : "");
-    return B.avr->state == cpu_Crashed ? 1 : 0;
+    fflush(stdout);
+    _exit(B.avr->state == cpu_Crashed ? 1 : 0); /* at once: uart_pty's thread still runs (exit()'s teardown under
+                                                  it aborts in glibc's fd_set check) */
 }
