@@ -30,7 +30,7 @@ $(AVR_BUILD)/filter-f32.elf: tests/avr/avr_filter.c $(AVR_TEST_HDRS) $(AVR_BUILD
 	$(AVR_CC) $(AVR_CFLAGS) -DAVR_FILTER_F32 $< $(AVR_BUILD)/libimuq.a -lm -Wl,--gc-sections $(AVR_BIG_TEXT) -o $@
 # the host side: libsimavr + the host library
 $(AVR_BUILD)/simavr_run: tests/avr/simavr_run.c tests/vectors/golden_runner.c tests/vectors/golden.c bench/motion_table.h \
-  $(AVR_TEST_HDRS) $(BUILD)/libimuq.a
+  $(AVR_TEST_HDRS) $(BUILD)/libimuq.a $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(WARN) -O2 -g -isystem /usr/include/simavr -Ilib/include -Itests/vectors -Itests/avr -Ibench $< \
 	  tests/vectors/golden.c $(BUILD)/libimuq.a -lsimavr -lm -o $@

@@ -2,6 +2,7 @@
 # Writes the Arduino library (the layout of the Arduino Library Manager and arduino-cli: library.properties, src/,
 # examples/*/*.ino) into $1 (build/arduino/imuq) from the tree: lib/ (the C library), firmware/app + the MPU-6050
 # driver + hal.h (the device application of ImuqStream) and arduino/ (the Arduino HAL, config, sketches).
+# Usage: gen-arduino-lib.sh OUT_DIR (environment: ARDUINO_URL, the url= line of library.properties)
 set -euo pipefail
 out=$1
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -15,6 +16,8 @@ tmp="$out.tmp"
 rm -rf "$tmp"
 mkdir -p "$tmp/src/imuq" "$tmp/src/lib" "$tmp/src/device" "$tmp/examples"
 sed "s/@VERSION@/$version/" "$root/arduino/library.properties.in" > "$tmp/library.properties"
+# the project page for the Library Manager's "More info" (ARDUINO_URL=https://... make arduino-lib); none by default
+if [ -n "${ARDUINO_URL:-}" ]; then echo "url=$ARDUINO_URL" >> "$tmp/library.properties"; fi
 cp "$root/LICENSE" "$tmp/LICENSE"
 cp "$root"/lib/include/imuq/*.h "$tmp/src/imuq/"
 cp "$root"/lib/src/*.c "$root"/lib/src/*.h "$tmp/src/lib/"
