@@ -248,7 +248,7 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->sb25 = mdps_to_rate25(s.bias_sigma_init_mdps);
     f->ss30 = ratio(s.scale_sigma_init_ppm, 30, 1000000u);
     f->inv_sb = ratio(1u, 40, (uint32_t)f->sb25); /* 2^40 / sb25: rate25 -> normalised Q20 */
-    f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, UINT32_C(1) << 20), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
+    f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, 0x100000u), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
     /* normalised variances: (sigma / sigma_init)^2; process noise per second (walk^2 / 100 s) */
     sb2 = fx_umul64(s.bias_sigma_init_mdps, s.bias_sigma_init_mdps);
     sm2 = fx_umul64(s.bias_sigma_motion_mdps, s.bias_sigma_motion_mdps);

@@ -5,9 +5,9 @@
  * simulated time, and UART0 on a pty (simavr's uart_pty part).
  *   simavr_board [--mcu atmega328p|atmega2560] [--profile test|drone] [--ints FILE] [--seconds S] [--wait] ELF
  * Prints "pty PATH" on stdout once the UART is on the pty (with --wait it then waits for a line on stdin before
- * the board is powered, so that a host tool can open the port first and see the boot); --ints writes one line per data-ready pulse, "avr_us
- * model_ms" (the AVR's time and the model's step count of that sample: the truth's index); --seconds ends the run
- * after S seconds of simulated time; SIGTERM / SIGINT end it too. At the end: simulated time, cycles, pulses and
+ * the board is powered, so that a host tool can open the port first and see the boot); --ints writes one line
+ * per data-ready pulse, "avr_us model_ms" (the AVR's time and the model's step count of that sample: the
+ * truth's index); --seconds ends the run after S seconds of simulated time; SIGTERM / SIGINT end it too. At the end: simulated time, cycles, pulses and
  * the stack's high-water mark (the SP the start-up code set less the lowest SP seen) on stdout. */
 #include <inttypes.h>
 #include <signal.h>

@@ -380,7 +380,8 @@ int main(int argc, char **argv)
             if (fl && (s->flag_diff || s->max_abs > 1e-3)) bad = 1;
             if (js) fprintf(js, "%s\"%s\": {\"mean\": %.1f, \"worst\": %" PRIu64 ", \"quat_differ\": %u, "
                                 "\"flags_differ\": %u, \"max_abs_diff\": %.6g}",
-                            e != R.first ? ", " : "", entry_name[e], mean, s->worst, s->q_diff, s->flag_diff, s->max_abs);
+                            e != R.first ? ", " : "", entry_name[e], mean, s->worst, s->q_diff, s->flag_diff,
+                            s->max_abs);
         }
         printf("stack high-water mark %u B (SP from 0x%04x down to 0x%04x; %s core)\n",
                (unsigned)(R.sp_top - R.sp_min), R.sp_top, R.sp_min, R.core);
