@@ -24,6 +24,7 @@ else
   [ -f /usr/lib/avr/include/avr/io.h ] || need+=(avr-libc)
   [ -f /usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h ] || need+=(arduino-core-avr)
   [ -f /usr/share/arduino/Arduino.mk ] || need+=(arduino-mk)
+  command -v arduino-builder >/dev/null 2>&1 || need+=(arduino-builder)
   command -v simavr >/dev/null 2>&1 || need+=(simavr)
   [ -f /usr/include/simavr/sim_avr.h ] || need+=(libsimavr-dev)
 fi

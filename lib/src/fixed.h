@@ -28,10 +28,10 @@
 #endif
 
 /* Exact unsigned 32x32 -> 64 product. On ARMv6-M (Cortex-M0: no UMULL, `(uint64_t)a*b` would call
- * __aeabi_lmul) and AVR (a 64x64 __muldi3 otherwise; the 16x16 -> 32 products are libgcc's __umulhisi3 on the
- * hardware MUL) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
+ * __aeabi_lmul) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
  * copies cost ~1.5 KB of the 16 KB M0 image for ~5 instructions of call overhead each); elsewhere the compiler
- * emits one UMULL/MUL inline. */
+ * emits one UMULL/MUL inline (on AVR a call of libgcc's widening __umulsidi3, on the hardware MUL: faster there
+ * than the four 16x16 products). */
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
 static __attribute__((noinline, unused)) uint64_t fx_umul64(uint32_t a, uint32_t b)
 #else
@@ -103,15 +103,12 @@ FX_INLINE int32_t fx_round32(int32_t x, unsigned n)
     /* the same value: floor(|x| / 2^(n-1)) + 1, halved (no variable left shift either) */
     const uint32_t m = (fx_shr32(fx_uabs(x), n - 1u) + 1u) >> 1;
     return x < 0 ? -(int32_t)m : (int32_t)m;
-#endif
-#if !defined(__AVR__)
-    {
-        uint32_t half = (uint32_t)1 << (n - 1);
-        if (x < 0) {
-            return -(int32_t)((fx_uabs(x) + half) >> n);
-        }
-        return (int32_t)(((uint32_t)x + half) >> n);
+#else
+    uint32_t half = (uint32_t)1 << (n - 1);
+    if (x < 0) {
+        return -(int32_t)((fx_uabs(x) + half) >> n);
     }
+    return (int32_t)(((uint32_t)x + half) >> n);
 #endif
 }
 
