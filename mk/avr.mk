@@ -37,7 +37,9 @@ $(AVR_BUILD)/simavr_run: tests/avr/simavr_run.c tests/vectors/golden_runner.c te
 
 .PHONY: test-avr-lib test-avr-golden test-avr-filter
 # every library source for the ATmega328P with -Wall -Wextra -Wpedantic -Wconversion -Werror (16-bit int)
+# (and every global symbol of the AVR library starts with imuq_, as on the host and Cortex-M: scripts/check-symbols.sh)
 test-avr-lib: $(AVR_BUILD)/libimuq.a
+	@bash scripts/check-symbols.sh avr-nm $(AVR_BUILD)/libimuq.a
 	@$(AVR_SIZE) -t $(AVR_OBJS) | tail -1 | awk '{print "library for the ATmega328P: warning-free, " $$1 " B of text in all (before --gc-sections)"}'
 test-avr-golden: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/golden.elf
 	$(AVR_BUILD)/simavr_run golden $(AVR_BUILD)/golden.elf
