@@ -7,11 +7,21 @@
 #include <stdint.h>
 
 /* round(x 2^q) of a real constant expression x, ties away from zero, as int64 (|x| 2^q < 2^52: exact in double):
- * folded at compile time, for the constants of the fixed-point code (stated as the value they stand for). */
+ * folded at compile time. Where double has fewer than 53 bits (avr-gcc: 32) the value would be wrong, so there
+ * FX_C does not compile: the library's constants are integer literals with their FX_C expression as comment (a
+ * host C program of the same FX_C gives the literal). */
+#if defined(__DBL_MANT_DIG__) && __DBL_MANT_DIG__ < 53
+#define FX_C(x, q) FX_C_needs_a_64_bit_double
+#else
 #define FX_C(x, q) ((int64_t)((x) >= 0 ? (x) * (double)((int64_t)1 << (q)) + 0.5 : (x) * (double)((int64_t)1 << (q)) - 0.5))
+#endif
 
-/* Always inlined (constant shift counts then become plain register moves; no __aeabi_llsl calls on M0). */
-#if defined(__GNUC__)
+/* Always inlined (constant shift counts then become plain register moves; no __aeabi_llsl calls on M0). On AVR
+ * (8-bit registers: every 64-bit step is eight instructions) left to the compiler, which keeps them out of line
+ * at -Os: the Uno's 32 KB of flash. */
+#if defined(__AVR__)
+#define FX_INLINE static inline
+#elif defined(__GNUC__)
 #define FX_INLINE static inline __attribute__((always_inline))
 #else
 #define FX_INLINE static inline
@@ -20,7 +30,8 @@
 /* Exact unsigned 32x32 -> 64 product. On ARMv6-M (Cortex-M0: no UMULL, `(uint64_t)a*b` would call
  * __aeabi_lmul) it is built from four 16x16 products and kept out of line (one copy per object: the inlined
  * copies cost ~1.5 KB of the 16 KB M0 image for ~5 instructions of call overhead each); elsewhere the compiler
- * emits one UMULL/MUL inline. */
+ * emits one UMULL/MUL inline (on AVR a call of libgcc's widening __umulsidi3, on the hardware MUL: faster there
+ * than the four 16x16 products). */
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
 static __attribute__((noinline, unused)) uint64_t fx_umul64(uint32_t a, uint32_t b)
 #else
@@ -74,14 +85,31 @@ FX_INLINE int32_t fx_round64(int64_t x, unsigned n)
     return (int32_t)(((uint64_t)x + half) >> n);
 }
 
+#if defined(__AVR__)
+/* u >> n (n < 32) on AVR, which has no barrel shifter (a variable shift is a loop of n one-bit steps of four
+ * bytes): the byte steps first, then at most 7 bit steps. */
+static inline uint32_t fx_shr32(uint32_t u, unsigned n)
+{
+    if (n & 16u) u >>= 16;
+    if (n & 8u) u >>= 8;
+    return u >> (n & 7u);
+}
+#endif
+
 /* round(x / 2^n), ties away from zero, for signed 32-bit x (1 <= n <= 31). */
 FX_INLINE int32_t fx_round32(int32_t x, unsigned n)
 {
+#if defined(__AVR__)
+    /* the same value: floor(|x| / 2^(n-1)) + 1, halved (no variable left shift either) */
+    const uint32_t m = (fx_shr32(fx_uabs(x), n - 1u) + 1u) >> 1;
+    return x < 0 ? -(int32_t)m : (int32_t)m;
+#else
     uint32_t half = (uint32_t)1 << (n - 1);
     if (x < 0) {
         return -(int32_t)((fx_uabs(x) + half) >> n);
     }
     return (int32_t)(((uint32_t)x + half) >> n);
+#endif
 }
 
 /* round(x / 2^n) with ties up, floor((x + 2^(n-1)) / 2^n), branch-free for the per-sample sums (2 <= n <= 30;
