@@ -70,6 +70,10 @@ void imuq_ahrs_core_reset(imuq_ahrs_core_t *c, const imuq_ahrs_settings_t *s)
     c->rest_seed = 0;
     c->avg_n = 0;
     c->lin_n = 0;
+    c->incl_pend = c->incl_last = c->est_stage = c->pend_na = 0;
+    c->pend_fl = c->pend_est_fl = 0;
+    c->pend_sub_time = c->pend_est_time = 0;
+    c->pend_est_n = 0;
     n = s->tau_rest_us / s->inclination_period_us;
     c->avg_blocks = (uint16_t)(n < 1u ? 1u : (n > 65535u ? 65535u : n));
 }
@@ -92,6 +96,7 @@ uint32_t imuq_ahrs_core_initialised(imuq_ahrs_core_t *c, uint32_t fl)
     c->est_time = c->est_n = 0;
     c->avg_n = 0;
     c->lin_n = 0;
+    c->incl_pend = c->est_stage = 0;
     return fl | IMUQ_AHRS_FLAG_INITIALISED | IMUQ_AHRS_FLAG_STARTUP;
 }
 
@@ -138,6 +143,40 @@ int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int ac
         }
     }
     return end;
+}
+
+void imuq_ahrs_core_latch(imuq_ahrs_core_t *c, int end, uint32_t bfl)
+{
+    c->pend_sub_time = c->sub_time;
+    c->pend_na = c->sub_na;
+    c->pend_fl = (uint16_t)(bfl & 0xFFFFu);
+    c->incl_pend = c->sub_na > 0 ? 1u : 0u;
+    c->incl_last = (end & IMUQ_AHRS_END_EST) != 0;
+    if (end & IMUQ_AHRS_END_EST) {
+        c->pend_est_time = c->est_time;
+        c->pend_est_n = c->est_n;
+        c->pend_est_fl = (uint16_t)(bfl & 0xFFFFu);
+        c->est_stage = 1;
+    }
+}
+
+int imuq_ahrs_core_est_step(imuq_ahrs_core_t *c, int *idx)
+{
+    int st = c->est_stage, nm;
+    uint32_t efl = c->pend_est_fl;
+    *idx = 0;
+    if (st == 0) return IMUQ_AHRS_STEP_NONE;
+    nm = (efl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED)) ? 0 : (efl & IMUQ_AHRS_FLAG_AT_REST) ? 3 : 2;
+    c->est_stage++;
+    if (st <= 4) { *idx = (st - 1) >> 1; return (st & 1) ? IMUQ_AHRS_STEP_ROW_BIAS : IMUQ_AHRS_STEP_ROW_SCALE; }
+    if (st == 5) return IMUQ_AHRS_STEP_PREPARE;
+    st -= 6;
+    if (st < 4 * nm) { *idx = st / 4; return IMUQ_AHRS_STEP_PH_BIAS + st % 4; }
+    st -= 4 * nm;
+    if (st == 0) return IMUQ_AHRS_STEP_FINISH;
+    if (st == 1) return IMUQ_AHRS_STEP_ADAPT_TILT;
+    c->est_stage = 0;
+    return IMUQ_AHRS_STEP_ADAPT_RATE;
 }
 
 void imuq_ahrs_core_sub_done(imuq_ahrs_core_t *c) { c->sub_time = 0; c->sub_n = c->sub_na = 0; c->sub_flags = 0; }

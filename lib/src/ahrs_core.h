@@ -42,6 +42,28 @@ uint32_t imuq_ahrs_core_saturated(imuq_ahrs_core_t *c, uint32_t fl);
 #define IMUQ_AHRS_END_SUB 1
 #define IMUQ_AHRS_END_EST 2
 int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int accel_ok);
+/* The deferred block work: at a block's end the twin runs its rest step, latches its sums and calls this with
+ * the block flags bfl: the inclination steps are then due at the next updates (incl_pend), the estimator's steps at
+ * the updates after it, one per update (est_stage 1, 2, ...), each before the next block needs it (a twin
+ * finishes what is still due at a block's end first: at low sample rates, when a block has too few samples). */
+void imuq_ahrs_core_latch(imuq_ahrs_core_t *c, int end, uint32_t bfl);
+/* The latched estimator block's next step (and advances to the one after), its index in *idx: NONE when none
+ * is due; ROW_BIAS, ROW_SCALE (the bias and scale halves of regressor row idx = 0, 1), PREPARE; per measurement
+ * idx (idx < 3 at rest, < 2 in motion, none while recovering or saturated) PH_BIAS, PH_SCALE (the innovation,
+ * P h and h P h + w, the bias block's part, then the scale block's), KG_BIAS, KG_SCALE (the gain and update of
+ * either block); FINISH (the clamps, BIAS_LIMIT); ADAPT_TILT, ADAPT_RATE (the time constant; the last). */
+#define IMUQ_AHRS_STEP_NONE 0
+#define IMUQ_AHRS_STEP_ROW_BIAS 1
+#define IMUQ_AHRS_STEP_ROW_SCALE 2
+#define IMUQ_AHRS_STEP_PREPARE 3
+#define IMUQ_AHRS_STEP_PH_BIAS 4
+#define IMUQ_AHRS_STEP_PH_SCALE 5
+#define IMUQ_AHRS_STEP_KG_BIAS 6
+#define IMUQ_AHRS_STEP_KG_SCALE 7
+#define IMUQ_AHRS_STEP_FINISH 8
+#define IMUQ_AHRS_STEP_ADAPT_TILT 9
+#define IMUQ_AHRS_STEP_ADAPT_RATE 10
+int imuq_ahrs_core_est_step(imuq_ahrs_core_t *c, int *idx);
 void imuq_ahrs_core_sub_done(imuq_ahrs_core_t *c);
 void imuq_ahrs_core_est_done(imuq_ahrs_core_t *c);
 /* End of an update: counts the start-up and recovery periods down; stores and returns the flags. */

@@ -14,7 +14,6 @@
 /* The covariance is block diagonal (bias, scale), as in ahrs_q16.c: p[PIDX[i][j]] for i, j in one block */
 static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0}, {2, 4, 5, 0, 0, 0},
                                          {0, 0, 0, 6, 7, 8}, {0, 0, 0, 7, 9, 10}, {0, 0, 0, 8, 10, 11}};
-#define SAME_BLOCK(i, j) (((i) < 3) == ((j) < 3))
 
 static float clampf(float v, float lo, float hi) { return !(v >= lo) ? lo : (v > hi ? hi : v); }
 static float sq(float v) { return v * v; }
@@ -106,6 +105,8 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
     for (i = 0; i < 12; i++) f->p[i] = 0.0f;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 ? f->pb0 : f->ps0;
     for (i = 0; i < 14; i++) f->h_v[i] = f->h_y[i] = 0.0f;
+    for (i = 0; i < 6; i++) f->sc[i] = 0.0f;
+    f->sc_e = f->sc_s = 0.0f;
     sums_reset_sub(f);
     sums_reset_est(f);
     f->cal_moved = 0;
@@ -212,9 +213,9 @@ static uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
 /* Linear-acceleration level (per inclination block, before the low-pass): the squared horizontal part (off z_I)
  * of the block's inertial-frame accelerometer ai minus the low-pass y, components clamped to 1/2 g, into a
  * first-order low-pass over tau_acc (the running mean of the blocks so far while that is shorter). */
-static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3])
+static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3], uint32_t t)
 {
-    float d2 = 0.0f, dz = 0.0f, k = (float)f->core.sub_time * f->k_l, kn;
+    float d2 = 0.0f, dz = 0.0f, k = (float)t * f->k_l, kn;
     int i;
     for (i = 0; i < 3; i++) {
         float d = clampf(ai[i] - f->lp_y[i], -0.5f, 0.5f);
@@ -230,28 +231,35 @@ static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3])
  * "up" in the quasi-inertial frame, z_I, onto n = y / |y|: q_acc <- q_acc (x) (1, c), c = (d x z_I) / 2 with
  * d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3)), the exact shortest arc
  * otherwise. 1/|y| is refreshed once per estimator block. The turns are summed for the estimator. */
-static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl)
+static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
 {
-    uint32_t t = f->core.sub_time, na = f->core.sub_na;
-    float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
-    float k = lp_k(w, t), inv = 1.0f / (float)na, r = f->rinv, n[3], z[3], d[3], c[3], ai[3], dot;
+    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na;
+    float *phi = f->core.incl_last ? f->phi_p : f->phi;
+    float r = f->rinv, n[3], z[3], d[3], c[3], ai[3], dot;
     imuq_quat_f32_t q = f->acc, p;
-    uint32_t avg = imuq_ahrs_core_average(&f->core);
     int i;
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
     z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
-    for (i = 0; i < 3; i++) ai[i] = f->ai_sum[i] * inv;
-    lin_level(f, ai, z);
-    for (i = 0; i < 3; i++) {
-        if (avg) { /* start-up: the running mean */
-            f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
-            f->lp_v[i] = f->lp_c[i] = 0.0f;
-            continue;
+    if (part == 0) { /* the low-pass */
+        uint32_t avg = imuq_ahrs_core_average(&f->core);
+        float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
+        float k = lp_k(w, t), inv = 1.0f / (float)na;
+        f->core.incl_pend = 2;
+        for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
+        lin_level(f, ai, z, t);
+        for (i = 0; i < 3; i++) {
+            if (avg) { /* start-up: the running mean */
+                f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
+                f->lp_v[i] = f->lp_c[i] = 0.0f;
+                continue;
+            }
+            f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
+            f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
         }
-        f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
-        f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
+        return;
     }
+    f->core.incl_pend = 0; /* the turn */
     if (r == 0.0f) { /* |y| < 1/2 g: exactly */
         float n2 = f->lp_y[0] * f->lp_y[0] + f->lp_y[1] * f->lp_y[1] + f->lp_y[2] * f->lp_y[2];
         if (!(n2 > 1.0f / 1024.0f)) return; /* |y| <= 1/32 g: no direction */
@@ -279,55 +287,77 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl)
         p = imuq_quat_normalize_f32(imuq_quat_mul_f32(q, s));
     }
     f->acc = p;
-    for (i = 0; i < 3; i++) f->phi[i] += 2.0f * c[i];
+    for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
 }
 
-/* One scalar Kalman measurement: z - h.x = e with variance wv. */
-static void kalman_scalar(imuq_ahrs_f32_t *f, const float h[6], float e, float wv)
+/* One scalar Kalman measurement z - h.x = e with variance wv, in four steps as ahrs_q16.c: kalman_begin for the
+ * bias block, then the scale block (their parts of P h and s = h P h + wv into the step's scratch), kalman_apply
+ * for either block. */
+static void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
 {
-    float ph[6], s = wv, k;
-    int i, j;
-    for (i = 0; i < 6; i++) {
-        ph[i] = 0.0f;
-        for (j = 0; j < 6; j++) if (SAME_BLOCK(i, j)) ph[i] += f->p[PIDX[i][j]] * h[j];
-        s += h[i] * ph[i];
+    float s = blk ? f->sc_s : wv;
+    int i, j, i0 = 3 * blk;
+    for (i = i0; i < i0 + 3; i++) {
+        f->sc[i] = 0.0f;
+        for (j = i0; j < i0 + 3; j++) f->sc[i] += f->p[PIDX[i][j]] * h[j];
+        s += h[i] * f->sc[i];
     }
+    f->sc_e = e;
+    f->sc_s = s;
+}
+static void kalman_apply(imuq_ahrs_f32_t *f, int blk)
+{
+    const float *ph = f->sc;
+    float k, s = f->sc_s;
+    int i, j, i0 = 3 * blk;
     if (!(s > 0.0f)) return;
-    for (i = 0; i < 6; i++) {
+    for (i = i0; i < i0 + 3; i++) {
         k = ph[i] / s;
-        f->x[i] += k * e;
-        for (j = i; j < (i < 3 ? 3 : 6); j++) f->p[PIDX[i][j]] -= k * ph[j];
+        f->x[i] += k * f->sc_e;
+        for (j = i; j < i0 + 3; j++) f->p[PIDX[i][j]] -= k * ph[j];
     }
-    for (i = 0; i < 6; i++) if (!(f->p[PIDX[i][i]] >= 0.0f)) f->p[PIDX[i][i]] = 0.0f;
+    for (i = i0; i < i0 + 3; i++) if (!(f->p[PIDX[i][i]] >= 0.0f)) f->p[PIDX[i][i]] = 0.0f;
 }
 
-/* Estimator (per estimator block): regressor rows H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body ->
- * earth) as R_acc times the block's sums (R_acc moves by the small turns only), low-passed like the
- * accelerometer; the measurement is the block's mean correction rate (rows x, y of R_acc phi / T) in motion,
- * the low-passed gyro at rest. Returns 1 when a bias component is held at its limit (BIAS_LIMIT). */
-static int phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
+/* Estimator (per estimator block, in steps over the updates after it): regressor rows H = [R, -R diag(rate)]
+ * (rows x, y of R = R_acc R_gyr, body -> earth) as R_acc times the latched block's sums (R_acc moves by the small
+ * turns only), low-passed like the accelerometer; the measurement is the block's mean correction rate (rows x, y
+ * of R_acc phi / T) in motion, the low-passed gyro at rest. The steps: est_regressor (one row each),
+ * est_prepare, est_measure (one scalar measurement each), est_finish. */
+static int est_slow(uint32_t fl) { return (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0; }
+static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED)); }
+
+/* regressor row i in two halves, as ahrs_q16.c: part 0 the bias entries (kept in the step's scratch), part 1 the
+ * scale entries and the rest of the product with the estimate */
+static void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 {
-    float t = (float)f->core.est_time * 1e-6f, inv = 1.0f / t, hn = 1.0f / (float)f->core.est_n;
-    float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
-    float k = w * t > K_MAX ? K_MAX : w * t, ra[9], hin[14], h[6];
-    int i, j, m;
+    float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
+    float w = est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot;
+    float k = w * t > K_MAX ? K_MAX : w * t, ra[9], acc = 0.0f;
+    const float *sum = part ? f->usum_p : f->gsum_p;
+    int j, m;
     rot_f32(f->acc, ra);
-    for (i = 0; i < 2; i++) {
-        for (j = 0; j < 3; j++) {
-            float gb = 0.0f, ub = 0.0f;
-            for (m = 0; m < 3; m++) {
-                gb += ra[3 * i + m] * f->gsum[3 * m + j];
-                ub += ra[3 * i + m] * f->usum[3 * m + j];
-            }
-            hin[6 * i + j] = gb * hn;
-            hin[6 * i + 3 + j] = -ub * hn;
+    for (j = 0; j < 3; j++) {
+        float gb = 0.0f, hin;
+        for (m = 0; m < 3; m++) gb += ra[3 * i + m] * sum[3 * m + j];
+        if (part == 0) {
+            hin = f->sc[j] = gb * hn;
+            acc += hin * f->x[j];
+        } else {
+            hin = -gb * hn;
+            acc += hin * f->x[3 + j];
         }
+        svf(&f->h_v[6 * i + 3 * part + j], &f->h_y[6 * i + 3 * part + j], hin, k);
     }
-    for (i = 0; i < 2; i++) {
-        hin[12 + i] = 0.0f;
-        for (j = 0; j < 6; j++) hin[12 + i] += hin[6 * i + j] * f->x[j];
-    }
-    for (i = 0; i < 14; i++) svf(&f->h_v[i], &f->h_y[i], hin[i], k);
+    if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
+    else svf(&f->h_v[12 + i], &f->h_y[12 + i], f->sc_s + acc, k);
+}
+
+/* q_acc renormalised, 1/|y| refreshed, the process noise of the block's length added */
+static void est_prepare(imuq_ahrs_f32_t *f)
+{
+    float t = (float)f->core.pend_est_time * 1e-6f;
+    int i;
     f->acc = imuq_quat_normalize_f32(f->acc);
     f->rinv = rinv_of(f->lp_y);
     for (i = 0; i < 3; i++) {
@@ -335,27 +365,37 @@ static int phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
         if (*pb < f->pb0) *pb = *pb + f->vb * t > f->pb0 ? f->pb0 : *pb + f->vb * t;
         if (*ps < f->ps0) *ps = *ps + f->vs * t > f->ps0 ? f->ps0 : *ps + f->vs * t;
     }
-    if (!(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED))) {
-        if (fl & IMUQ_AHRS_FLAG_AT_REST) {
-            for (i = 0; i < 3; i++) {
-                for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
-                kalman_scalar(f, h, clampf(f->rg_y[i] - f->x[i], -1024.0f * f->sb0, 1024.0f * f->sb0),
-                              f->wr * inv + f->sr2);
-            }
-        } else {
-            for (i = 0; i < 2; i++) {
-                float e = -(ra[3 * i] * f->phi[0] + ra[3 * i + 1] * f->phi[1] + ra[3 * i + 2] * f->phi[2]) * inv +
-                          f->h_y[12 + i];
-                for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
-                kalman_scalar(f, &f->h_y[6 * i], clampf(e, -f->clip, f->clip), f->wm * inv + f->sm2);
-            }
-        }
+}
+
+/* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed gyro's axis i (i < 3), in motion row i */
+static void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
+{
+    float inv = 1e6f / (float)f->core.pend_est_time, h[6], ra[9];
+    int j;
+    if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
+        for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
+        kalman_begin(f, h, clampf(f->rg_y[i] - f->x[i], -1024.0f * f->sb0, 1024.0f * f->sb0),
+                     f->wr * inv + f->sr2, blk);
+    } else {
+        float e;
+        rot_f32(f->acc, ra);
+        e = -(ra[3 * i] * f->phi_p[0] + ra[3 * i + 1] * f->phi_p[1] + ra[3 * i + 2] * f->phi_p[2]) * inv +
+            f->h_y[12 + i];
+        for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
+        kalman_begin(f, &f->h_y[6 * i], clampf(e, -f->clip, f->clip), f->wm * inv + f->sm2, blk);
+    }
+}
+
+/* the estimates clamped; returns 1 when a bias component is held at its limit (BIAS_LIMIT) */
+static int est_finish(imuq_ahrs_f32_t *f)
+{
+    int i;
+    if (est_learns(f->core.pend_est_fl)) {
         for (i = 0; i < 3; i++) {
             f->x[i] = clampf(f->x[i], -f->bmax, f->bmax);
             f->x[3 + i] = clampf(f->x[3 + i], -f->smax, f->smax);
         }
     }
-    sums_reset_est(f);
     return fabsf(f->x[0]) >= f->bmax || fabsf(f->x[1]) >= f->bmax || fabsf(f->x[2]) >= f->bmax;
 }
 
@@ -364,10 +404,10 @@ static int phase_estimator(imuq_ahrs_f32_t *f, uint32_t fl)
  * tau = sqrt(T_m sigma_L / sigma_h), i.e. w = sqrt2 / tau = w_l (x / sigma_b0^2)^(1/4) with x = sigma_h^2 / ms_l
  * (at most 2^32), between w_acc and w_rest (no level yet: w_rest); sigma_h^2 the mean variance of the bias's two
  * horizontal (earth) components (the vertical one does not tilt). */
-static void phase_adapt(imuq_ahrs_f32_t *f)
+static void adapt_tilt(imuq_ahrs_f32_t *f)
 {
     imuq_quat_f32_t q = imuq_quat_mul_f32(f->acc, f->gyr.q);
-    float z[3], tr = 0.0f, zpz = 0.0f, sh2, w = f->w_rest;
+    float z[3], tr = 0.0f, zpz = 0.0f;
     int i, j;
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
@@ -376,7 +416,13 @@ static void phase_adapt(imuq_ahrs_f32_t *f)
         tr += f->p[PIDX[i][i]];
         for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
     }
-    sh2 = 0.5f * (tr - zpz);
+    f->sc_s = 0.5f * (tr - zpz);
+}
+
+/* ... and the time constant from it */
+static void adapt_rate(imuq_ahrs_f32_t *f)
+{
+    float sh2 = f->sc_s, w = f->w_rest;
     if (f->ms_l > 0.0f) {
         float x = sh2 > 0.0f ? sh2 / (f->pb0 * f->ms_l) : 0.0f; /* normalised, as ahrs_q16.c */
         w = f->w_l * sqrtf(sqrtf(x < 4294967296.0f ? x : 4294967296.0f));
@@ -385,8 +431,56 @@ static void phase_adapt(imuq_ahrs_f32_t *f)
     f->w_mot = w < f->w_rest ? w : f->w_rest;
 }
 
-/* The update: per sample the strapdown and the sums, per inclination block rest and inclination, per estimator
- * block the estimator. g rad/s (finite, clipped), a in g (accel_ok: usable). */
+/* One deferred step of the latched blocks (at most one per update): the inclination step when due, else the
+ * estimator's next step. Returns the flags (BIAS_LIMIT updated at the estimator's finish). */
+static uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
+{
+    int st, i;
+    if (f->core.incl_pend) {
+        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1);
+        return fl;
+    }
+    st = imuq_ahrs_core_est_step(&f->core, &i);
+    switch (st) {
+    case IMUQ_AHRS_STEP_ROW_BIAS: est_regressor(f, i, 0); break;
+    case IMUQ_AHRS_STEP_ROW_SCALE: est_regressor(f, i, 1); break;
+    case IMUQ_AHRS_STEP_PREPARE: est_prepare(f); break;
+    case IMUQ_AHRS_STEP_PH_BIAS: est_measure(f, i, 0); break;
+    case IMUQ_AHRS_STEP_PH_SCALE: est_measure(f, i, 1); break;
+    case IMUQ_AHRS_STEP_KG_BIAS: kalman_apply(f, 0); break;
+    case IMUQ_AHRS_STEP_KG_SCALE: kalman_apply(f, 1); break;
+    case IMUQ_AHRS_STEP_FINISH: fl = IMUQ_AHRS_BIAS_LIMIT(fl, est_finish(f)); break;
+    case IMUQ_AHRS_STEP_ADAPT_TILT: adapt_tilt(f); break;
+    case IMUQ_AHRS_STEP_ADAPT_RATE: adapt_rate(f); break;
+    default: break;
+    }
+    return fl;
+}
+
+/* A block's end: what is still due of the latched blocks first (only at low sample rates), the rest step, then
+ * the block's sums latched for its deferred steps. */
+static uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
+{
+    uint32_t bfl = fl | f->core.sub_flags;
+    int i;
+    while (f->core.incl_pend || ((end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
+    fl = phase_rest(f, fl);
+    bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
+    for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
+    if (end & IMUQ_AHRS_END_EST) {
+        for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
+        for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
+        sums_reset_est(f);
+    }
+    imuq_ahrs_core_latch(&f->core, end, bfl);
+    if (end & IMUQ_AHRS_END_EST) imuq_ahrs_core_est_done(&f->core);
+    sums_reset_sub(f);
+    imuq_ahrs_core_sub_done(&f->core);
+    return fl;
+}
+
+/* The update: per sample the strapdown and the sums, per block end the rest step and the latch, and one deferred
+ * step of the latched blocks' work per update otherwise. g rad/s (finite, clipped), a in g (accel_ok: usable). */
 static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
                        uint32_t dt_us, uint32_t fl)
 {
@@ -417,19 +511,7 @@ static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], i
     rot_f32(f->gyr.q, rg);
     phase_accumulate(f, rg, g, a, accel_ok, u);
     end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
-    if (end & IMUQ_AHRS_END_SUB) {
-        uint32_t bfl = fl | f->core.sub_flags;
-        fl = phase_rest(f, fl);
-        bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
-        if (f->core.sub_na > 0) phase_inclination(f, bfl);
-        if (end & IMUQ_AHRS_END_EST) {
-            fl = IMUQ_AHRS_BIAS_LIMIT(fl, phase_estimator(f, bfl));
-            phase_adapt(f);
-            imuq_ahrs_core_est_done(&f->core);
-        }
-        sums_reset_sub(f);
-        imuq_ahrs_core_sub_done(&f->core);
-    }
+    fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
     return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
 }
 

@@ -51,7 +51,6 @@
  * block (0..2 bias, 3..5 scale), each block a packed symmetric 3x3. */
 static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0}, {2, 4, 5, 0, 0, 0},
                                          {0, 0, 0, 6, 7, 8}, {0, 0, 0, 7, 9, 10}, {0, 0, 0, 8, 10, 11}};
-#define SAME_BLOCK(i, j) (((i) < 3) == ((j) < 3))
 /* i mod 3 for i < 5: the cyclic index pairs (i + 1, i + 2) of a cross product's component i */
 static const unsigned char CYC[5] = {0, 1, 2, 0, 1};
 
@@ -284,6 +283,9 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     for (i = 0; i < 12; i++) f->p[i] = 0;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 || s.scale_sigma_init_ppm ? Q30_ONE : 0;
     for (i = 0; i < 14; i++) f->h_v[i] = f->h_y[i] = 0;
+    for (i = 0; i < 6; i++) f->sc[i] = 0;
+    f->sc_e = 0;
+    f->sc_s = 0;
     sums_reset_sub(f);
     sums_reset_est(f);
     f->cal_moved = 0;
@@ -437,9 +439,9 @@ PHASE uint32_t phase_rest(imuq_ahrs_q16_t *f, uint32_t fl)
 /* Linear-acceleration level (per inclination block, before the low-pass), as ahrs_f32.c: d = ai - y in g Q15,
  * components clamped to 1/2 g, its squared horizontal part |d|^2 - (d.z_I)^2 (Q30; 16x16 products, the sums
  * below 2^31 by Cauchy-Schwarz) into the first-order low-pass of factor max(t / tau_acc, 1/n) (Q32). */
-BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3])
+BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3], uint32_t t)
 {
-    int32_t d, dz = 0, kn, k31 = lp_k31(f->k_l40, f->core.sub_time, INT32_MAX);
+    int32_t d, dz = 0, kn, k31 = lp_k31(f->k_l40, t, INT32_MAX);
     uint32_t d2 = 0, z2;
     int i;
     for (i = 0; i < 3; i++) {
@@ -459,29 +461,35 @@ BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3]
  * c = (d x z_I) / 2 with d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3);
  * 16x16 products of the Q15 quaternion and z_I with d and c in Q25), the exact shortest arc otherwise. 1/|y|
  * changes slowly and is refreshed once per estimator block. The turns are summed for the estimator. */
-PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
+PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
 {
-    uint32_t t = f->core.sub_time, na = f->core.sub_na;
-    int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
-    fac_t k = factor(f, t, slow ? 2 : 0), kd = factor(f, t, slow ? 3 : 1);
+    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na;
+    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
     int32_t n[3], z[3], d[3], c[3], ai[3], dot, *q = f->acc;
     int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
-    uint32_t avg = imuq_ahrs_core_average(&f->core);
     int i;
     /* z_I = R_acc^T e_z (Q15) */
     z[0] = rnd32(x * zz - w * y, 14);
     z[1] = rnd32(y * zz + w * x, 14);
     z[2] = rnd32(Q30_ONE - x * x - y * y - x * x - y * y, 15);
-    for (i = 0; i < 3; i++) ai[i] = sat32((int64_t)mean32(f->ai_sum[i], na) * 32); /* Q20 -> Q25 */
-    lin_level(f, ai, z);
-    for (i = 0; i < 3; i++) {
-        if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
-            f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai[i], f->lp_y[i]), avg));
-            f->lp_v[i] = 0;
-        } else {
-            svf(&f->lp_v[i], &f->lp_y[i], ai[i], k, kd);
+    if (part == 0) { /* the low-pass */
+        uint32_t avg = imuq_ahrs_core_average(&f->core);
+        int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
+        fac_t k = factor(f, t, slow ? 2 : 0), kd = factor(f, t, slow ? 3 : 1);
+        f->core.incl_pend = 2;
+        for (i = 0; i < 3; i++) ai[i] = sat32((int64_t)mean32(f->ai_p[i], na) * 32); /* Q20 -> Q25 */
+        lin_level(f, ai, z, t);
+        for (i = 0; i < 3; i++) {
+            if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
+                f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai[i], f->lp_y[i]), avg));
+                f->lp_v[i] = 0;
+            } else {
+                svf(&f->lp_v[i], &f->lp_y[i], ai[i], k, kd);
+            }
         }
+        return;
     }
+    f->core.incl_pend = 0; /* the turn */
     if (f->rinv != 0) {
         for (i = 0; i < 3; i++) n[i] = sat32((int64_t)mul_q15(f->lp_y[i], f->rinv) * 64); /* Q30 */
     } else { /* |y| < 1/2 g: exactly */
@@ -527,19 +535,22 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl)
         renorm_q30(p);
         for (i = 0; i < 4; i++) q[i] = p[i];
     }
-    for (i = 0; i < 3; i++) f->phi[i] = sat_add(f->phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
+    for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
 }
 
-/* One scalar Kalman measurement in normalised units: row h (Q20), innovation e (Q20), variance w (Q20).
- * The row is scaled by 2^c (its largest element then in [1/2, 1]: a 15-bit mantissa row, Q15), the
- * innovation by 2^c and the variance by 2^2c: the same measurement, the same update. */
-PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, int64_t w20)
+/* One scalar Kalman measurement in normalised units, in four steps: kalman_begin for the bias block, then for
+ * the scale block (row h Q20, innovation e Q20, variance w Q20: the scaled innovation, that block's part of P h
+ * and of s = h P h + w into the step's scratch), then kalman_apply for either block (the covariance is block
+ * diagonal: the two updates are independent).
+ * The row is scaled by 2^c (its largest element then in [1/2, 1]: a 15-bit mantissa row, Q15), the innovation by
+ * 2^c and the variance by 2^2c: the same measurement, the same update. */
+PHASE void kalman_begin(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, int64_t w20, int blk)
 {
-    int32_t h[6], ph[6], et;
-    fac_t kg[6];
+    int32_t h[6];
     uint32_t m = 0;
-    int sh = 0, c, i, j;
+    int sh = 0, c, i, j, i0 = 3 * blk;
     int64_t s, wt;
+    if (blk == 0) f->sc_s = 0;
     for (i = 0; i < 6; i++) if (fx_uabs(h20[i]) > m) m = fx_uabs(h20[i]);
     if (m == 0) return;
     while (m < (1u << 14)) { m <<= 1; sh++; }
@@ -547,41 +558,46 @@ PHASE void kalman_scalar(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, 
     for (i = 0; i < 6; i++) h[i] = sh >= 0 ? h20[i] * (1 << sh) : rnd32(h20[i], (unsigned)-sh);
     c = sh + 5; /* h (as Q15) = h20 (as Q20) x 2^c */
     e20 = clamp64(e20, -((int64_t)1 << 40), (int64_t)1 << 40);
-    et = sat32(c >= 0 ? e20 * ((int64_t)1 << c) : rnd64(e20, (unsigned)-c));
+    f->sc_e = sat32(c >= 0 ? e20 * ((int64_t)1 << c) : rnd64(e20, (unsigned)-c));
     /* w x 2^2c in Q27: w20 x 2^(7 + 2c), saturated */
     j = 7 + 2 * c;
     if (w20 <= 0) wt = 0;
     else if (j >= 0) wt = w20 > (((int64_t)1 << 61) >> (j > 61 ? 61 : j)) ? (int64_t)1 << 61 : w20 * ((int64_t)1 << j);
     else wt = -j >= 63 ? 0 : rnd64(w20, (unsigned)-j);
-    /* ph = P h (Q27; |ph| <= 6), s = h.ph + w (Q27) */
-    s = wt;
-    for (i = 0; i < 6; i++) {
+    /* ph = P h (Q27; |ph| <= 6), s = h.ph + w (Q27): block blk's part of both */
+    s = blk ? f->sc_s : wt;
+    for (i = i0; i < i0 + 3; i++) {
         int64_t acc = 0;
-        for (j = 0; j < 6; j++) if (SAME_BLOCK(i, j)) acc += mul_q15(f->p[PIDX[i][j]], h[j]);
-        ph[i] = rnd64s(acc, 3);
+        for (j = i0; j < i0 + 3; j++) acc += mul_q15(f->p[PIDX[i][j]], h[j]);
+        f->sc[i] = rnd64s(acc, 3);
+        s += mul_q15(f->sc[i], h[i]);
     }
-    for (i = 0; i < 6; i++) s += mul_q15(ph[i], h[i]);
-    if (s <= 0) return;
-    /* K = ph / s: s = s15 2^ss (s15 in [2^14, 2^15]), inv = 2^29 / s15 (one 32-bit division), so
-     * K = mul_q15(ph, inv) / 2^(14 + ss), kept as factors; then x += K e, P -= K ph^T */
-    {
-        int ss = 0;
-        uint64_t us = (uint64_t)s;
-        uint32_t inv;
-        while (us > (1u << 15)) { us = (us + 1u) >> 1; ss++; }
-        while (us < (1u << 14)) { us <<= 1; ss--; }
-        inv = (1u << 29) / (uint32_t)us;
-        for (i = 0; i < 6; i++) kg[i] = fac_make(mul_q15(ph[i], (int32_t)inv), 14 + ss);
-    }
-    for (i = 0; i < 6; i++) {
-        int32_t dx = fac_mul(et, kg[i]); /* normalised, Q20 */
+    f->sc_s = s;
+}
+
+/* K = ph / s for the states of block blk (0: bias, 1: scale): s = s15 2^ss (s15 in [2^14, 2^15]),
+ * inv = 2^29 / s15 (one 32-bit division), so K = mul_q15(ph, inv) / 2^(14 + ss), kept as a factor; then
+ * x += K e, P -= K ph^T on that block */
+PHASE void kalman_apply(imuq_ahrs_q16_t *f, int blk)
+{
+    const int32_t *ph = f->sc;
+    int ss = 0, i, j, i0 = 3 * blk;
+    uint64_t us = (uint64_t)f->sc_s;
+    uint32_t inv;
+    if (f->sc_s <= 0) return;
+    while (us > (1u << 15)) { us = (us + 1u) >> 1; ss++; }
+    while (us < (1u << 14)) { us <<= 1; ss--; }
+    inv = (1u << 29) / (uint32_t)us;
+    for (i = i0; i < i0 + 3; i++) {
+        fac_t kg = fac_make(mul_q15(ph[i], (int32_t)inv), 14 + ss);
+        int32_t dx = fac_mul(f->sc_e, kg); /* normalised, Q20 */
         if (i < 3) f->b25[i] = sat_add(f->b25[i], mulr(dx, f->sb25, 20));
         else f->k30[i - 3] = sat_add(f->k30[i - 3], mulr(dx, f->ss30, 20));
-        for (j = i; j < (i < 3 ? 3 : 6); j++) {
-            f->p[PIDX[i][j]] = sat_sub(f->p[PIDX[i][j]], sat32((int64_t)fac_mul(ph[j], kg[i]) * 8));
+        for (j = i; j < i0 + 3; j++) {
+            f->p[PIDX[i][j]] = sat_sub(f->p[PIDX[i][j]], sat32((int64_t)fac_mul(ph[j], kg) * 8));
         }
     }
-    for (i = 0; i < 6; i++) if (f->p[PIDX[i][i]] < 0) f->p[PIDX[i][i]] = 0;
+    for (i = i0; i < i0 + 3; i++) if (f->p[PIDX[i][i]] < 0) f->p[PIDX[i][i]] = 0;
 }
 
 /* v (per second, Q30) x T (us): (v t / 2^10) x (2^32 / 10^6) / 2^22 in 64 bits (v t <= 2^52), saturated */
@@ -591,99 +607,111 @@ static int32_t times_t(int32_t v30, uint32_t t_us)
     return sat32(a * 4295 / ((int64_t)1 << 22));
 }
 
-/* Estimator (per estimator block): regressor rows H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body ->
- * earth) as R_acc times the block's sums (R_acc moves by the small turns only), low-passed like the
- * accelerometer; the measurement is the block's mean correction rate (rows x, y of R_acc phi / T) in motion,
- * the low-passed gyro at rest. Returns 1 when a bias component is held at its limit (BIAS_LIMIT). */
-PHASE int phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
+/* Estimator (per estimator block, in steps over the updates after it), as ahrs_f32.c: regressor rows
+ * H = [R, -R diag(rate)] (rows x, y of R = R_acc R_gyr, body -> earth) as R_acc times the latched block's sums
+ * (R_acc moves by the small turns only), low-passed like the accelerometer; the measurement is the block's mean
+ * correction rate (rows x, y of R_acc phi / T) in motion, the low-passed gyro at rest. */
+static int est_slow(uint32_t fl) { return (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0; }
+static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED)); }
+/* 10^6 / T (T in us) in Q20, one 64/32 division: < 2^30 for T >= 1 ms */
+static int64_t per_t(uint32_t t_us) { return (int64_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us); }
+
+/* regressor row i, the 16-bit formats of its low-passes: bias entries Q15 (entries of a rotation), scale entries
+ * rad/s Q10 (+-32), its product with the estimate rad/s Q15 (|bias| <= 50 deg/s); in two halves: part 0 the bias
+ * entries (kept in the step's scratch with their share of the product), part 1 the scale entries and the rest */
+PHASE void est_regressor(imuq_ahrs_q16_t *f, int i, int part)
 {
-    uint32_t t_us = f->core.est_time, n = f->core.est_n;
-    int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
-    int32_t hin[14], h20[6], ra[9], qn = (int32_t)((1u << 30) / n); /* 2^30 / n */
+    uint32_t t_us = f->core.pend_est_time, n = f->core.pend_est_n;
+    const int32_t *sum = part ? f->usum_p : f->gsum_p;
+    int32_t ra[9], qn = (int32_t)((1u << 30) / n); /* 2^30 / n */
+    int64_t acc = 0; /* the product with the estimate, rate25 */
     fac_t kb, kbd;
-    /* 10^6 / T (T in us) in Q20, one 64/32 division per block: < 2^30 for T >= 1 ms */
-    int64_t kt = (int64_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us);
-    int i, j, m;
-    svf_factors(lp_k31(slow ? f->w_rest : f->w_mot, t_us, K_MAX31), &kb, &kbd);
+    int j, m;
+    svf_factors(lp_k31(est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot, t_us, K_MAX31), &kb, &kbd);
     rot_q15(f->acc, ra);
-    /* regressor rows, the 16-bit formats of their low-passes: bias rows Q15 (entries of a rotation), scale rows
-     * rad/s Q10 (+-32), their product with the estimate rad/s Q15 (|bias| <= 50 deg/s) */
-    for (i = 0; i < 2; i++) {
-        for (j = 0; j < 3; j++) {
-            int64_t gb = 0, ub = 0;
-            for (m = 0; m < 3; m++) {
-                gb += mul_q15(f->gsum[3 * m + j], ra[3 * i + m]); /* Q15 x n */
-                ub += mul_q15(f->usum[3 * m + j], ra[3 * i + m]); /* Q14 x n */
-            }
-            hin[6 * i + j] = rnd64s(smul(sat32(gb), qn), 30);      /* Q15 */
-            hin[6 * i + 3 + j] = -rnd64s(smul(sat32(ub), qn), 34); /* rad/s Q10 */
-        }
-    }
-    for (i = 0; i < 2; i++) {
-        int64_t acc = 0; /* rate25 */
-        for (j = 0; j < 3; j++) {
-            acc += rnd64(smul(hin[6 * i + j], f->b25[j]), 15);
-            acc += rnd64(smul(hin[6 * i + 3 + j], f->k30[j]), 15);
-        }
-        hin[12 + i] = rnd64s(acc, 10); /* rad/s Q15 */
-    }
-    for (i = 0; i < 14; i++) svf16(&f->h_v[i], &f->h_y[i], hin[i], kb, kbd);
-    renorm_q30(f->acc);         /* q_acc's length (the small turns lengthen it by turn^2 / 4) */
-    {
-        /* 1/|y| (which changes slowly): one Newton step from the last value, exactly when that is far */
-        int32_t r = f->rinv, yr[3];
-        int64_t l2 = 0;
-        for (i = 0; i < 3; i++) { yr[i] = r ? mul_q15(f->lp_y[i], r) : 0; l2 += smul(yr[i], yr[i]); } /* Q24 */
-        l2 >>= 18; /* |y r|^2, Q30 */
-        if (r != 0 && l2 > Q30_ONE / 2 && l2 < 2 * (int64_t)Q30_ONE) {
-            r = mulr(r, (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)l2) >> 1), 30);
-            f->rinv = r > 32768 ? rinv_exact(f->lp_y) : r;
+    for (j = 0; j < 3; j++) {
+        int64_t gb = 0;
+        int32_t hin;
+        for (m = 0; m < 3; m++) gb += mul_q15(sum[3 * m + j], ra[3 * i + m]); /* Q15 (Q14) x n */
+        if (part == 0) {
+            hin = f->sc[j] = rnd64s(smul(sat32(gb), qn), 30); /* Q15 */
+            acc += rnd64(smul(hin, f->b25[j]), 15);
         } else {
-            f->rinv = rinv_exact(f->lp_y);
+            hin = -rnd64s(smul(sat32(gb), qn), 34); /* rad/s Q10 */
+            acc += rnd64(smul(hin, f->k30[j]), 15);
         }
+        svf16(&f->h_v[6 * i + 3 * part + j], &f->h_y[6 * i + 3 * part + j], hin, kb, kbd);
+    }
+    if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
+    else svf16(&f->h_v[12 + i], &f->h_y[12 + i], rnd64s(f->sc_s + acc, 10), kb, kbd); /* rad/s Q15 */
+}
+
+/* q_acc renormalised (the small turns lengthen it by turn^2 / 4), 1/|y| refreshed (one Newton step from the last
+ * value, exactly when that is far), the process noise of the block's length added */
+PHASE void est_prepare(imuq_ahrs_q16_t *f)
+{
+    uint32_t t_us = f->core.pend_est_time;
+    int32_t r = f->rinv, yr[3], vb = times_t(f->vb30, t_us), vs = times_t(f->vs30, t_us);
+    int64_t l2 = 0;
+    int i;
+    renorm_q30(f->acc);
+    for (i = 0; i < 3; i++) { yr[i] = r ? mul_q15(f->lp_y[i], r) : 0; l2 += smul(yr[i], yr[i]); } /* Q24 */
+    l2 >>= 18; /* |y r|^2, Q30 */
+    if (r != 0 && l2 > Q30_ONE / 2 && l2 < 2 * (int64_t)Q30_ONE) {
+        r = mulr(r, (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)l2) >> 1), 30);
+        f->rinv = r > 32768 ? rinv_exact(f->lp_y) : r;
+    } else {
+        f->rinv = rinv_exact(f->lp_y);
     }
     for (i = 0; i < 3; i++) {
-        int32_t vb = times_t(f->vb30, t_us), vs = times_t(f->vs30, t_us);
         int32_t *pb = &f->p[PIDX[i][i]], *ps = &f->p[PIDX[3 + i][3 + i]];
         if (*pb < Q30_ONE) *pb = sat_add(*pb, vb) > Q30_ONE ? Q30_ONE : sat_add(*pb, vb);
         if (f->vs30 != 0 && *ps < Q30_ONE) *ps = sat_add(*ps, vs) > Q30_ONE ? Q30_ONE : sat_add(*ps, vs);
     }
-    if (!(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED))) {
-        int32_t inv_sb = f->inv_sb, rho20 = f->rho20;
-        if (fl & IMUQ_AHRS_FLAG_AT_REST) {
-            int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
-            for (i = 0; i < 3; i++) {
-                int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), inv_sb), 20);
-                for (j = 0; j < 6; j++) h20[j] = j == i ? (1 << 20) : 0;
-                kalman_scalar(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv);
-            }
-        } else {
-            int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10);
-            for (i = 0; i < 2; i++) {
-                /* e = -phi_E / T + LP(H x) - LP(H) x, rate25; phi_E = R_acc phi (rad Q30) */
-                int64_t pe = 0, e;
-                for (m = 0; m < 3; m++) pe += mul_q15(f->phi[m], ra[3 * i + m]);
-                e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
-                for (j = 0; j < 3; j++) {
-                    e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
-                    e -= rnd64(smul(f->h_y[6 * i + 3 + j], f->k30[j]), 15);
-                }
-                e = clamp64(e, INT32_MIN, INT32_MAX);
-                e = rnd64(smul((int32_t)e, inv_sb), 20); /* normalised Q20 */
-                e = clamp64(e, -f->clip20, f->clip20);
-                for (j = 0; j < 3; j++) {
-                    h20[j] = f->h_y[6 * i + j] * 32;                            /* Q15 -> Q20 */
-                    h20[3 + j] = mulr(f->h_y[6 * i + 3 + j], rho20, 10);        /* rad/s Q10 x s/rad Q20 */
-                }
-                kalman_scalar(f, h20, e, wv);
-            }
+}
+
+/* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed gyro's axis i, in motion row i:
+ * e = -phi_E / T + LP(H x) - LP(H) x (rate25; phi_E = R_acc phi, rad Q30), normalised Q20 and clipped */
+PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
+{
+    int64_t kt = per_t(f->core.pend_est_time);
+    int32_t h20[6], ra[9];
+    int j, m;
+    if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
+        int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
+        int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), f->inv_sb), 20);
+        for (j = 0; j < 6; j++) h20[j] = j == i ? (1 << 20) : 0;
+        kalman_begin(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv, blk);
+    } else {
+        int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
+        rot_q15(f->acc, ra);
+        for (m = 0; m < 3; m++) pe += mul_q15(f->phi_p[m], ra[3 * i + m]);
+        e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
+        for (j = 0; j < 3; j++) {
+            e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
+            e -= rnd64(smul(f->h_y[6 * i + 3 + j], f->k30[j]), 15);
         }
+        e = clamp64(e, INT32_MIN, INT32_MAX);
+        e = rnd64(smul((int32_t)e, f->inv_sb), 20); /* normalised Q20 */
+        e = clamp64(e, -f->clip20, f->clip20);
+        for (j = 0; j < 3; j++) {
+            h20[j] = f->h_y[6 * i + j] * 32;                            /* Q15 -> Q20 */
+            h20[3 + j] = mulr(f->h_y[6 * i + 3 + j], f->rho20, 10);     /* rad/s Q10 x s/rad Q20 */
+        }
+        kalman_begin(f, h20, e, wv, blk);
+    }
+}
+
+/* the estimates clamped; returns 1 when a bias component is held at its limit (BIAS_LIMIT) */
+PHASE int est_finish(imuq_ahrs_q16_t *f)
+{
+    int i;
+    if (est_learns(f->core.pend_est_fl)) {
         for (i = 0; i < 3; i++) {
             f->b25[i] = clamp32(f->b25[i], -f->bmax25, f->bmax25);
             f->k30[i] = clamp32(f->k30[i], -f->smax30, f->smax30);
         }
     }
-    sums_reset_est(f);
     for (i = 0; i < 3; i++) if (f->b25[i] >= f->bmax25 || f->b25[i] <= -f->bmax25) return 1;
     return 0;
 }
@@ -692,14 +720,13 @@ PHASE int phase_estimator(imuq_ahrs_q16_t *f, uint32_t fl)
  * w_rest, x = sigma_h^2 / ms_l normalised (sigma_h^2 = (trace P - z' P z) / 2 with z the body's "up", row z of
  * R_acc R_gyr, Q15; normalised Q30 like P): x in Q28 by one 64/32 division (at most 2^32 - 2^-28), its fourth
  * root in Q16 by two integer square roots (floor), w rounded to nearest; no level yet (ms_l = 0): w_rest. */
-PHASE void phase_adapt(imuq_ahrs_q16_t *f)
+PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
 {
     const int32_t *a = f->acc, *b = f->gyr.q;
     int32_t aw = rnd32(a[0], 15), ax = rnd32(a[1], 15), ay = rnd32(a[2], 15), az = rnd32(a[3], 15);
     int32_t bw = rnd32(b[0], 15), bx = rnd32(b[1], 15), by = rnd32(b[2], 15), bz = rnd32(b[3], 15);
-    int64_t tr = 0, zpz = 0, sh;
+    int64_t tr = 0, zpz = 0;
     int32_t q[4], r[9];
-    uint32_t w = f->w_rest;
     int i, j;
     /* q_acc (x) q_gyr in Q30: 16x16 products; both near unit length (renormalised to 2^-16), so every partial
      * sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
@@ -714,7 +741,14 @@ PHASE void phase_adapt(imuq_ahrs_q16_t *f)
         for (j = 0; j < 3; j++) pz += smul(f->p[PIDX[i][j]], r[6 + j]); /* Q45 */
         zpz += smul(rnd64s(pz, 15), r[6 + i]);                /* Q45 */
     }
-    sh = (tr - rnd64(zpz, 15)) / 2; /* Q30, <= 3/2 */
+    f->sc_s = (tr - rnd64(zpz, 15)) / 2; /* Q30, <= 3/2 */
+}
+
+/* ... and the time constant from it */
+PHASE void adapt_rate(imuq_ahrs_q16_t *f)
+{
+    int64_t sh = f->sc_s;
+    uint32_t w = f->w_rest;
     if (f->ms_l > 0) {
         /* (sh 2^-30) / (ms_l 2^-32) in Q28 = sh 2^30 / ms_l (sh < 2^31: no overflow), at most 2^60 - 1 */
         uint64_t x = sh > 0 ? ((uint64_t)sh << 30) / f->ms_l : 0u, u, wm;
@@ -727,8 +761,54 @@ PHASE void phase_adapt(imuq_ahrs_q16_t *f)
     f->w_mot = w < f->w_rest ? w : f->w_rest;
 }
 
-/* The update: per sample the strapdown and the sums, per inclination block rest and inclination, per estimator
- * block the estimator. g rate25 (clipped), a Q16 g (clamped; accel_ok: usable). */
+/* One deferred step of the latched blocks (at most one per update), as ahrs_f32.c. */
+PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
+{
+    int st, i;
+    if (f->core.incl_pend) {
+        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1);
+        return fl;
+    }
+    st = imuq_ahrs_core_est_step(&f->core, &i);
+    switch (st) {
+    case IMUQ_AHRS_STEP_ROW_BIAS: est_regressor(f, i, 0); break;
+    case IMUQ_AHRS_STEP_ROW_SCALE: est_regressor(f, i, 1); break;
+    case IMUQ_AHRS_STEP_PREPARE: est_prepare(f); break;
+    case IMUQ_AHRS_STEP_PH_BIAS: est_measure(f, i, 0); break;
+    case IMUQ_AHRS_STEP_PH_SCALE: est_measure(f, i, 1); break;
+    case IMUQ_AHRS_STEP_KG_BIAS: kalman_apply(f, 0); break;
+    case IMUQ_AHRS_STEP_KG_SCALE: kalman_apply(f, 1); break;
+    case IMUQ_AHRS_STEP_FINISH: fl = IMUQ_AHRS_BIAS_LIMIT(fl, est_finish(f)); break;
+    case IMUQ_AHRS_STEP_ADAPT_TILT: adapt_tilt(f); break;
+    case IMUQ_AHRS_STEP_ADAPT_RATE: adapt_rate(f); break;
+    default: break;
+    }
+    return fl;
+}
+
+/* A block's end, as ahrs_f32.c: what is still due first (low sample rates only), the rest step, the latch. */
+PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
+{
+    uint32_t bfl = fl | f->core.sub_flags;
+    int i;
+    while (f->core.incl_pend || ((end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
+    fl = phase_rest(f, fl);
+    bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
+    for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
+    if (end & IMUQ_AHRS_END_EST) {
+        for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
+        for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
+        sums_reset_est(f);
+    }
+    imuq_ahrs_core_latch(&f->core, end, bfl);
+    if (end & IMUQ_AHRS_END_EST) imuq_ahrs_core_est_done(&f->core);
+    sums_reset_sub(f);
+    imuq_ahrs_core_sub_done(&f->core);
+    return fl;
+}
+
+/* The update: per sample the strapdown and the sums, per block end the rest step and the latch, one deferred
+ * step of the latched blocks' work per update otherwise. g rate25 (clipped), a Q16 g (clamped; accel_ok). */
 static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
                        uint32_t dt_us, uint32_t fl)
 {
@@ -760,19 +840,7 @@ static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3
     rot_q15(f->gyr.q, rg);
     phase_accumulate(f, rg, g, a, accel_ok, u10);
     end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
-    if (end & IMUQ_AHRS_END_SUB) {
-        uint32_t bfl = fl | f->core.sub_flags;
-        fl = phase_rest(f, fl);
-        bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
-        if (f->core.sub_na > 0) phase_inclination(f, bfl);
-        if (end & IMUQ_AHRS_END_EST) {
-            fl = IMUQ_AHRS_BIAS_LIMIT(fl, phase_estimator(f, bfl));
-            phase_adapt(f);
-            imuq_ahrs_core_est_done(&f->core);
-        }
-        sums_reset_sub(f);
-        imuq_ahrs_core_sub_done(&f->core);
-    }
+    fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
     return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
 }
 

@@ -121,6 +121,16 @@ typedef struct {
     uint16_t avg_n;          /**< start-up: inclination blocks averaged so far */
     uint16_t avg_blocks;     /**< start-up: inclination blocks to average (tau_rest_us) */
     uint16_t lin_n;          /**< inclination blocks in the linear-acceleration level so far (saturates) */
+    /* the deferred block work (one step per update, the block sums latched): */
+    uint8_t incl_pend;       /**< the latched inclination block's step due: 1 its low-pass, 2 its turn (0: none) */
+    uint8_t incl_last;       /**< 1: that block ended an estimator block (its turn belongs to the latched one) */
+    uint8_t est_stage;       /**< the latched estimator block's next step (0: none due) */
+    uint8_t pend_na;         /**< latched inclination block: samples with a usable accelerometer */
+    uint16_t pend_fl;        /**< ... its flags (low 16 bits) */
+    uint16_t pend_est_fl;    /**< latched estimator block: its flags (low 16 bits) */
+    uint32_t pend_sub_time;  /**< latched inclination block: us */
+    uint32_t pend_est_time;  /**< latched estimator block: us */
+    uint16_t pend_est_n;     /**< ... samples */
 } imuq_ahrs_core_t;
 
 /** The defaults, as a constant initialiser. */

@@ -64,6 +64,14 @@ typedef struct {
     float gsum[9];                /**< R_gyr summed */
     float usum[9];                /**< R_gyr diag(rate) summed */
     float phi[3];                 /**< corrections summed (quasi-inertial rotation vectors) */
+    /* the latched blocks (their steps run over the next updates, imuq/ahrs.h) */
+    float ai_p[3];                /**< latched inclination block: R_gyr a summed */
+    float gsum_p[9];              /**< latched estimator block: R_gyr summed */
+    float usum_p[9];              /**< ... R_gyr diag(rate) summed */
+    float phi_p[3];               /**< ... corrections summed */
+    float sc[6];                  /**< the step in progress: a row's bias entries, or P h */
+    float sc_e;                   /**< ... the innovation */
+    float sc_s;                   /**< ... h P h + w (<= 0: no update), or sigma_h^2 */
     float h_v[14];                /**< low-passes of the regressor rows */
     float h_y[14];                /**< low-passes of their product with the estimate */
     float accel_g[3];             /**< last accelerometer sample, g */
