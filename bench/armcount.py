@@ -3,7 +3,9 @@
 
 The image starts at its reset vector (word 1 of the vector table at address 0) and runs until bench_done().
 count(elf) -> {id: instructions executed from the call of bench_mark(id) to the call of the next bench_mark},
-the marker's own call overhead included (subtract an empty pair measured in the same run).
+the marker's own call overhead included (subtract an empty pair measured in the same run); profile(elf) also
+gives {id: the deepest stack in that interval, bytes below the stack pointer at the bench_mark(id) call} (the
+code between two marks is called from the same frame, so that is the stack of what it calls).
 Usage: python bench/armcount.py ELF [--cpu m0|m3|m4]
 """
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import argparse
 import struct
 import sys
-from typing import Dict
+from typing import Dict, Tuple
 
 from elftools.elf.elffile import ELFFile
 from unicorn import UC_ARCH_ARM, UC_HOOK_CODE, UC_MODE_MCLASS, UC_MODE_THUMB, Uc
@@ -34,6 +36,10 @@ def _symbols(elf: ELFFile) -> Dict[str, int]:
 
 
 def count(path: str, cpu: str = "m4") -> Dict[int, int]:
+    return profile(path, cpu)[0]
+
+
+def profile(path: str, cpu: str = "m4") -> Tuple[Dict[int, int], Dict[int, int]]:
     with open(path, "rb") as fh:
         elf = ELFFile(fh)
         # load at the physical (load) address: the start-up code copies .data to RAM itself
@@ -60,19 +66,27 @@ def count(path: str, cpu: str = "m4") -> Dict[int, int]:
         except Exception:
             pass
     mark, done = syms["bench_mark"], syms["bench_done"]
-    state = {"n": 0, "last_id": None, "last_n": 0}
+    state = {"n": 0, "last_id": None, "last_n": 0, "sp0": 0, "spmin": 0}
     counts: Dict[int, int] = {}
+    stack: Dict[int, int] = {}
+
+    def close(mu) -> None:
+        if state["last_id"] is not None:
+            counts[state["last_id"]] = state["n"] - state["last_n"]
+            stack[state["last_id"]] = state["sp0"] - state["spmin"]
 
     def hook(mu, address, size, _):
+        spv = mu.reg_read(arm_const.UC_ARM_REG_SP)
         if address == mark:
             rid = mu.reg_read(arm_const.UC_ARM_REG_R0)
-            if state["last_id"] is not None:
-                counts[state["last_id"]] = state["n"] - state["last_n"]
+            close(mu)
             state["last_id"], state["last_n"] = rid, state["n"]
+            state["sp0"] = state["spmin"] = spv
         elif address == done:
-            if state["last_id"] is not None:
-                counts[state["last_id"]] = state["n"] - state["last_n"]
+            close(mu)
             mu.emu_stop()
+        elif spv < state["spmin"]:
+            state["spmin"] = spv
         state["n"] += 1
         if state["n"] > MAX_INSNS:
             mu.emu_stop()
@@ -82,7 +96,7 @@ def count(path: str, cpu: str = "m4") -> Dict[int, int]:
     uc.emu_start(reset | 1, 0xFFFFFFFF)
     if state["n"] > MAX_INSNS:
         raise RuntimeError(f"{path}: did not reach bench_done within {MAX_INSNS} instructions")
-    return counts
+    return counts, stack
 
 
 def main() -> int:

@@ -1,14 +1,14 @@
 /* Bench image: 6-axis filter updates between bench_mark() pairs on bench/motion_table.h (a consistent sway of
- * +-15 deg at 5 Hz, up to 470 deg/s, 1 kHz, 2000 dps / 16 g counts), after 0.6 s to settle: NS samples are 1 s,
- * ten estimator blocks and fifty inclination blocks at the defaults (100 ms, 20 ms), so the mean includes every
- * phase's share and the max is the sample that ends an estimator block. Each count is the update alone (from
+ * +-15 deg at 5 Hz, up to 470 deg/s, 1 kHz, 2000 dps / 16 g counts), after 0.6 s to settle: NS samples are 2 s,
+ * twenty estimator blocks and a hundred inclination blocks at the defaults (100 ms, 20 ms), so the mean includes
+ * every phase's share and the max is the costliest step of their deferred work. Each count is the update alone (from
  * its mark to the next, less one mark's cost): reading and converting the table is not counted. Four entries:
  * Q16 from counts and from rate25 / Q16 g, float from counts and from rad/s / g. */
 #include "bench_mark.h"
 #include "imuq/imuq.h"
 #include "motion_table.h"
 
-#define NS 1000
+#define NS 2000
 #define SETTLE 600
 volatile imuq_quat_q16_t out_q16;
 volatile imuq_quat_f32_t out_f32;
