@@ -5,6 +5,13 @@
 #include "fixed.h"
 #include <math.h>
 
+/* the deferred steps and the per-sample part each in a frame of its own (the update's stack is the deepest one
+ * of them, not their sum) */
+#if defined(__GNUC__)
+#define STEP static __attribute__((noinline))
+#else
+#define STEP static
+#endif
 #define SQRT2F 1.41421356f
 #define DEG2RAD 0.0174532925f
 #define K_MAX 0.5f           /* largest inclination low-pass factor (stability of the state-variable filter) */
@@ -178,7 +185,7 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float rg[9], const float 
  * mean squares the squared deviation of the block's mean from them (motion of frequencies above the block rate
  * averages out: a vibrating, still device is at rest); a block is still when every sample had a usable
  * accelerometer, nothing saturated and both mean squares are below their thresholds. */
-static uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
+STEP uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na;
     float k = clampf((float)t * f->k_rf, 0.0f, 1.0f), inv = 1.0f / (float)n;
@@ -231,35 +238,57 @@ static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3], u
  * "up" in the quasi-inertial frame, z_I, onto n = y / |y|: q_acc <- q_acc (x) (1, c), c = (d x z_I) / 2 with
  * d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3)), the exact shortest arc
  * otherwise. 1/|y| is refreshed once per estimator block. The turns are summed for the estimator. */
-static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
+/* z_I: q_acc's "up" in the quasi-inertial frame */
+static void up_f32(imuq_quat_f32_t q, float z[3])
 {
-    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na;
-    float *phi = f->core.incl_last ? f->phi_p : f->phi;
-    float r = f->rinv, n[3], z[3], d[3], c[3], ai[3], dot;
-    imuq_quat_f32_t q = f->acc, p;
-    int i;
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
     z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
-    if (part == 0) { /* the low-pass */
-        uint32_t avg = imuq_ahrs_core_average(&f->core);
-        float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
-        float k = lp_k(w, t), inv = 1.0f / (float)na;
-        f->core.incl_pend = 2;
-        for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
-        lin_level(f, ai, z, t);
-        for (i = 0; i < 3; i++) {
-            if (avg) { /* start-up: the running mean */
-                f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
-                f->lp_v[i] = f->lp_c[i] = 0.0f;
-                continue;
-            }
-            f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
-            f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
+}
+
+/* the inclination's first step: the linear-acceleration level and the low-pass of the block's mean */
+STEP void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
+{
+    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na, avg = imuq_ahrs_core_average(&f->core);
+    float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
+    float k = lp_k(w, t), inv = 1.0f / (float)na, z[3], ai[3];
+    int i;
+    f->core.incl_pend = 2;
+    up_f32(f->acc, z);
+    for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
+    lin_level(f, ai, z, t);
+    for (i = 0; i < 3; i++) {
+        if (avg) { /* start-up: the running mean */
+            f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
+            f->lp_v[i] = f->lp_c[i] = 0.0f;
+            continue;
         }
-        return;
+        f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
+        f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
     }
-    f->core.incl_pend = 0; /* the turn */
+}
+
+/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given) */
+static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
+{
+    imuq_quat_f32_t s;
+    float sn;
+    s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
+    if (s.w <= 1e-6f && fabsf(s.x) + fabsf(s.y) + fabsf(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
+    sn = 1.0f / sqrtf(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
+    s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
+    f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
+}
+
+/* the inclination's second step: the correction from the low-pass's direction */
+STEP void incl_turn(imuq_ahrs_f32_t *f)
+{
+    float *phi = f->core.incl_last ? f->phi_p : f->phi;
+    float r = f->rinv, n[3], z[3], d[3], c[3], dot;
+    imuq_quat_f32_t q = f->acc;
+    int i;
+    f->core.incl_pend = 0;
+    up_f32(q, z);
     if (r == 0.0f) { /* |y| < 1/2 g: exactly */
         float n2 = f->lp_y[0] * f->lp_y[0] + f->lp_y[1] * f->lp_y[1] + f->lp_y[2] * f->lp_y[2];
         if (!(n2 > 1.0f / 1024.0f)) return; /* |y| <= 1/32 g: no direction */
@@ -272,28 +301,27 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
     c[1] = 0.5f * (d[2] * z[0] - d[0] * z[2]);
     c[2] = 0.5f * (d[0] * z[1] - d[1] * z[0]);
     if (fabsf(d[0]) < SMALL_TURN && fabsf(d[1]) < SMALL_TURN && fabsf(d[2]) < SMALL_TURN && dot > 0.0f) {
-        p.w = q.w - (q.x * c[0] + q.y * c[1] + q.z * c[2]);
-        p.x = q.x + (q.w * c[0] + q.y * c[2] - q.z * c[1]);
-        p.y = q.y + (q.w * c[1] - q.x * c[2] + q.z * c[0]);
-        p.z = q.z + (q.w * c[2] + q.x * c[1] - q.y * c[0]);
+        f->acc.w = q.w - (q.x * c[0] + q.y * c[1] + q.z * c[2]);
+        f->acc.x = q.x + (q.w * c[0] + q.y * c[2] - q.z * c[1]);
+        f->acc.y = q.y + (q.w * c[1] - q.x * c[2] + q.z * c[0]);
+        f->acc.z = q.z + (q.w * c[2] + q.x * c[1] - q.y * c[0]);
     } else {
-        /* the shortest arc (1 + n.z_I, n x z_I) normalised */
-        imuq_quat_f32_t s;
-        float sn;
-        s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
-        if (s.w <= 1e-6f && fabsf(s.x) + fabsf(s.y) + fabsf(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
-        sn = 1.0f / sqrtf(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
-        s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
-        p = imuq_quat_normalize_f32(imuq_quat_mul_f32(q, s));
+        incl_arc(f, dot, c);
     }
-    f->acc = p;
     for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
+}
+
+/* the inclination's two steps (part 0: the low-pass, 1: the turn) */
+static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
+{
+    if (part == 0) incl_lowpass(f, fl);
+    else incl_turn(f);
 }
 
 /* One scalar Kalman measurement z - h.x = e with variance wv, in four steps as ahrs_q16.c: kalman_begin for the
  * bias block, then the scale block (their parts of P h and s = h P h + wv into the step's scratch), kalman_apply
  * for either block. */
-static void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
+STEP void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
 {
     float s = blk ? f->sc_s : wv;
     int i, j, i0 = 3 * blk;
@@ -305,7 +333,7 @@ static void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv
     f->sc_e = e;
     f->sc_s = s;
 }
-static void kalman_apply(imuq_ahrs_f32_t *f, int blk)
+STEP void kalman_apply(imuq_ahrs_f32_t *f, int blk)
 {
     const float *ph = f->sc;
     float k, s = f->sc_s;
@@ -329,7 +357,7 @@ static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | 
 
 /* regressor row i in two halves, as ahrs_q16.c: part 0 the bias entries (kept in the step's scratch), part 1 the
  * scale entries and the rest of the product with the estimate */
-static void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
+STEP void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 {
     float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
     float w = est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot;
@@ -354,7 +382,7 @@ static void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 }
 
 /* q_acc renormalised, 1/|y| refreshed, the process noise of the block's length added */
-static void est_prepare(imuq_ahrs_f32_t *f)
+STEP void est_prepare(imuq_ahrs_f32_t *f)
 {
     float t = (float)f->core.pend_est_time * 1e-6f;
     int i;
@@ -368,7 +396,7 @@ static void est_prepare(imuq_ahrs_f32_t *f)
 }
 
 /* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed gyro's axis i (i < 3), in motion row i */
-static void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
+STEP void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
 {
     float inv = 1e6f / (float)f->core.pend_est_time, h[6], ra[9];
     int j;
@@ -387,7 +415,7 @@ static void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
 }
 
 /* the estimates clamped; returns 1 when a bias component is held at its limit (BIAS_LIMIT) */
-static int est_finish(imuq_ahrs_f32_t *f)
+STEP int est_finish(imuq_ahrs_f32_t *f)
 {
     int i;
     if (est_learns(f->core.pend_est_fl)) {
@@ -404,7 +432,7 @@ static int est_finish(imuq_ahrs_f32_t *f)
  * tau = sqrt(T_m sigma_L / sigma_h), i.e. w = sqrt2 / tau = w_l (x / sigma_b0^2)^(1/4) with x = sigma_h^2 / ms_l
  * (at most 2^32), between w_acc and w_rest (no level yet: w_rest); sigma_h^2 the mean variance of the bias's two
  * horizontal (earth) components (the vertical one does not tilt). */
-static void adapt_tilt(imuq_ahrs_f32_t *f)
+STEP void adapt_tilt(imuq_ahrs_f32_t *f)
 {
     imuq_quat_f32_t q = imuq_quat_mul_f32(f->acc, f->gyr.q);
     float z[3], tr = 0.0f, zpz = 0.0f;
@@ -420,7 +448,7 @@ static void adapt_tilt(imuq_ahrs_f32_t *f)
 }
 
 /* ... and the time constant from it */
-static void adapt_rate(imuq_ahrs_f32_t *f)
+STEP void adapt_rate(imuq_ahrs_f32_t *f)
 {
     float sh2 = f->sc_s, w = f->w_rest;
     if (f->ms_l > 0.0f) {
@@ -433,7 +461,7 @@ static void adapt_rate(imuq_ahrs_f32_t *f)
 
 /* One deferred step of the latched blocks (at most one per update): the inclination step when due, else the
  * estimator's next step. Returns the flags (BIAS_LIMIT updated at the estimator's finish). */
-static uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
+STEP uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     int st, i;
     if (f->core.incl_pend) {
@@ -459,7 +487,7 @@ static uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
 
 /* A block's end: what is still due of the latched blocks first (only at low sample rates), the rest step, then
  * the block's sums latched for its deferred steps. */
-static uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
+STEP uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
 {
     uint32_t bfl = fl | f->core.sub_flags;
     int i;
@@ -481,11 +509,14 @@ static uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
 
 /* The update: per sample the strapdown and the sums, per block end the rest step and the latch, and one deferred
  * step of the latched blocks' work per update otherwise. g rad/s (finite, clipped), a in g (accel_ok: usable). */
-static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
-                       uint32_t dt_us, uint32_t fl)
+/* The per-sample part (its arrays in its own frame, off the deferred steps' stack), as ahrs_q16.c: returns the
+ * flags and in *end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
+STEP uint32_t phase_sample(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
+                           uint32_t dt_us, uint32_t fl, int *end)
 {
     float rg[9], u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    int end, i;
+    int i;
+    *end = -1;
     if (accel_ok && a2 < 1.0f / 256.0f) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
     if (sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
@@ -510,49 +541,76 @@ static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], i
     phase_strapdown(f, g, dt_us, u);
     rot_f32(f->gyr.q, rg);
     phase_accumulate(f, rg, g, a, accel_ok, u);
-    end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    *end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    return fl;
+}
+
+/* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
+static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
+                       uint32_t dt_us, uint32_t fl)
+{
+    int end;
+    fl = phase_sample(f, g, a, accel_ok, sat, dt_us, fl, &end);
+    if (end < 0) return fl;
     fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
     return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
 }
 
-uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
+/* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
+ * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 1 (saturated) | 2 (accelerometer
+ * usable) | 4 (gyro not finite: the sample is ignored) */
+STEP int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, float g[3], float a[3])
 {
-    uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    float g[3], a[3], fs = f->gyro_fs;
+    float fs = f->gyro_fs;
     int sat = 0, accel_ok, i;
-    if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return f->core.flags = fl | IMUQ_AHRS_FLAG_BAD_INPUT;
+    if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return 4;
     g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
     for (i = 0; i < 3; i++) {
         if (g[i] >= fs) { g[i] = fs; sat = 1; }
         if (g[i] <= -fs) { g[i] = -fs; sat = 1; }
     }
-    /* finite and below 1e6 g (a NaN or an infinity fails the comparison); as ahrs_q16.c, clamped to +-16 g */
     accel_ok = fabsf(accel.x) < 1e6f && fabsf(accel.y) < 1e6f && fabsf(accel.z) < 1e6f;
-    if (!accel_ok) fl |= IMUQ_AHRS_FLAG_BAD_INPUT;
     a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
     a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
     a[2] = accel_ok ? clampf(accel.z, -16.0f, 16.0f) : 0.0f;
-    return update(f, g, a, accel_ok, sat, dt_us, fl);
+    return sat | (accel_ok << 1);
+}
+
+uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
+{
+    float g[3], a[3];
+    int in = si_input(f, gyro, accel, g, a);
+    uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
+    if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
+    if (in & 4) return f->core.flags = fl | IMUQ_AHRS_FLAG_BAD_INPUT;
+    if (!(in & 2)) fl |= IMUQ_AHRS_FLAG_BAD_INPUT;
+    return update(f, g, a, (in >> 1) & 1, in & 1, dt_us, fl);
+}
+
+/* counts -> rad/s and g (in its own frame); returns 1 (saturated gyro) | 2 (usable accelerometer) */
+STEP int raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, float g[3], float a[3])
+{
+    imuq_gyro_range_t gr = (imuq_gyro_range_t)f->core.gyro_range;
+    float lsb = 1.0f / (float)imuq_accel_lsb_per_g((imuq_accel_range_t)f->core.accel_range); /* a power of 2 */
+    int sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
+              raw->gz <= -32767;
+    int accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
+                   raw->az < 32767 && raw->az > -32767;
+    g[0] = imuq_gyro_to_rads_f32(raw->gx, gr);
+    g[1] = imuq_gyro_to_rads_f32(raw->gy, gr);
+    g[2] = imuq_gyro_to_rads_f32(raw->gz, gr);
+    a[0] = (float)raw->ax * lsb; a[1] = (float)raw->ay * lsb; a[2] = (float)raw->az * lsb;
+    return sat | (accel_ok << 1);
 }
 
 uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    imuq_gyro_range_t gr = (imuq_gyro_range_t)f->core.gyro_range;
-    float g[3], a[3], lsb;
-    int sat, accel_ok;
+    float g[3], a[3];
+    int in;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    sat = raw.gx >= 32767 || raw.gx <= -32767 || raw.gy >= 32767 || raw.gy <= -32767 || raw.gz >= 32767 ||
-          raw.gz <= -32767;
-    g[0] = imuq_gyro_to_rads_f32(raw.gx, gr);
-    g[1] = imuq_gyro_to_rads_f32(raw.gy, gr);
-    g[2] = imuq_gyro_to_rads_f32(raw.gz, gr);
-    lsb = 1.0f / (float)imuq_accel_lsb_per_g((imuq_accel_range_t)f->core.accel_range); /* a power of two: exact */
-    a[0] = (float)raw.ax * lsb; a[1] = (float)raw.ay * lsb; a[2] = (float)raw.az * lsb;
-    accel_ok = raw.ax < 32767 && raw.ax > -32767 && raw.ay < 32767 && raw.ay > -32767 && raw.az < 32767 &&
-               raw.az > -32767;
-    return update(f, g, a, accel_ok, sat, dt_us, fl);
+    in = raw_input(f, &raw, g, a);
+    return update(f, g, a, in >> 1, in & 1, dt_us, fl);
 }
 
 imuq_quat_f32_t imuq_ahrs_get_quat_f32(const imuq_ahrs_f32_t *f)

@@ -178,6 +178,17 @@ HOT void rot_q15(const int32_t q[4], int32_t r[9])
     r[7] = fx_round_up32(y * z + w * x, 14);
     r[8] = fx_round_up32(Q30_ONE - x * x - y * y - x * x - y * y, 15);
 }
+
+/* Row i of rot_q15 alone (the same roundings, the same values): with v = (x, y, z), R[i][i] = 1 - 2 (v_{i+1}^2 +
+ * v_{i+2}^2), R[i][i+1] = 2 (v_i v_{i+1} - w v_{i+2}), R[i][i+2] = 2 (v_i v_{i+2} + w v_{i+1}), indices mod 3 */
+HOT void rot_row_q15(const int32_t q[4], int i, int32_t r[3])
+{
+    int32_t w = fx_round_up32(q[0], 15), a = fx_round_up32(q[1 + i], 15), b = fx_round_up32(q[1 + CYC[i + 1]], 15);
+    int32_t c = fx_round_up32(q[1 + CYC[i + 2]], 15);
+    r[i] = fx_round_up32(Q30_ONE - b * b - c * c - b * b - c * c, 15);
+    r[CYC[i + 1]] = fx_round_up32(a * b - w * c, 14);
+    r[CYC[i + 2]] = fx_round_up32(a * c + w * b, 14);
+}
 /* Renormalise a Q30 quaternion that is near unit length (Newton steps (3 - |q|^2) / 2 while it is off by more
  * than 2^-16); a far one (|q|^2 < 1/4 or > 2) by the general routine. */
 static void renorm_q30(int32_t q[4])
@@ -460,36 +471,66 @@ BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3]
  * "up" in the quasi-inertial frame, z_I (row 3 of R_acc), onto n = y / |y|: q_acc <- q_acc (x) (1, c),
  * c = (d x z_I) / 2 with d = n - (n.z_I) z_I, for a small turn (|d| < 2^-10: the shortest arc to O(turn^3);
  * 16x16 products of the Q15 quaternion and z_I with d and c in Q25), the exact shortest arc otherwise. 1/|y|
- * changes slowly and is refreshed once per estimator block. The turns are summed for the estimator. */
-PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
+ * changes slowly and is refreshed once per estimator block. The turns are summed for the estimator. In two
+ * steps (incl_lowpass, incl_turn) on successive updates. */
+
+/* z_I = R_acc^T e_z (Q15): q_acc's "up" in the quasi-inertial frame, from the Q15-rounded q_acc */
+HOT void up_q15(const int32_t q[4], int32_t z[3])
 {
-    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na;
-    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
-    int32_t n[3], z[3], d[3], c[3], ai[3], dot, *q = f->acc;
     int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
-    int i;
-    /* z_I = R_acc^T e_z (Q15) */
     z[0] = rnd32(x * zz - w * y, 14);
     z[1] = rnd32(y * zz + w * x, 14);
     z[2] = rnd32(Q30_ONE - x * x - y * y - x * x - y * y, 15);
-    if (part == 0) { /* the low-pass */
-        uint32_t avg = imuq_ahrs_core_average(&f->core);
-        int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
-        fac_t k = factor(f, t, slow ? 2 : 0), kd = factor(f, t, slow ? 3 : 1);
-        f->core.incl_pend = 2;
-        for (i = 0; i < 3; i++) ai[i] = sat32((int64_t)mean32(f->ai_p[i], na) * 32); /* Q20 -> Q25 */
-        lin_level(f, ai, z, t);
-        for (i = 0; i < 3; i++) {
-            if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
-                f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai[i], f->lp_y[i]), avg));
-                f->lp_v[i] = 0;
-            } else {
-                svf(&f->lp_v[i], &f->lp_y[i], ai[i], k, kd);
-            }
+}
+
+/* the inclination's first step: the linear-acceleration level and the low-pass of the block's mean */
+PHASE void incl_lowpass(imuq_ahrs_q16_t *f, uint32_t fl)
+{
+    uint32_t t = f->core.pend_sub_time, na = f->core.pend_na, avg = imuq_ahrs_core_average(&f->core);
+    int slow = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0;
+    fac_t k = factor(f, t, slow ? 2 : 0), kd = factor(f, t, slow ? 3 : 1);
+    int32_t z[3], ai[3];
+    int i;
+    f->core.incl_pend = 2;
+    up_q15(f->acc, z);
+    for (i = 0; i < 3; i++) ai[i] = sat32((int64_t)mean32(f->ai_p[i], na) * 32); /* Q20 -> Q25 */
+    lin_level(f, ai, z, t);
+    for (i = 0; i < 3; i++) {
+        if (avg) { /* start-up: the running mean, y += round((x - y) / n) */
+            f->lp_y[i] = sat_add(f->lp_y[i], mean32(sat_sub(ai[i], f->lp_y[i]), avg));
+            f->lp_v[i] = 0;
+        } else {
+            svf(&f->lp_v[i], &f->lp_y[i], ai[i], k, kd);
         }
-        return;
     }
-    f->core.incl_pend = 0; /* the turn */
+}
+
+/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised, in Q30; c = n x z_I / 2 */
+PHASE void incl_arc(int32_t q[4], const int32_t n[3], const int32_t z[3], int32_t dot, int32_t c[3])
+{
+    int32_t r[4], p[4];
+    int i;
+    r[0] = sat32((int64_t)Q30_ONE + dot);
+    for (i = 0; i < 3; i++) { /* r = 2c (saturated) */
+        int j = CYC[i + 1], m = CYC[i + 2];
+        c[i] = rnd32(sat_sub(mul_q15(n[j], z[m]), mul_q15(n[m], z[j])), 1);
+        r[i + 1] = sat_add(c[i], c[i]);
+    }
+    if (r[0] < (1 << 8) && r[1] == 0 && r[2] == 0 && r[3] == 0) { r[0] = 0; r[1] = Q30_ONE; } /* opposite */
+    imuq_fx_normalize4(r);
+    qmul_q30(q, r, p);
+    renorm_q30(p);
+    for (i = 0; i < 4; i++) q[i] = p[i];
+}
+
+/* the inclination's second step: the correction from the low-pass's direction */
+PHASE void incl_turn(imuq_ahrs_q16_t *f)
+{
+    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
+    int32_t n[3], z[3], d[3], c[3], dot, *q = f->acc;
+    int i;
+    f->core.incl_pend = 0;
+    up_q15(q, z);
     if (f->rinv != 0) {
         for (i = 0; i < 3; i++) n[i] = sat32((int64_t)mul_q15(f->lp_y[i], f->rinv) * 64); /* Q30 */
     } else { /* |y| < 1/2 g: exactly */
@@ -505,37 +546,33 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
     for (i = 0; i < 3; i++) d[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
     if (d[0] < SMALL_TURN && d[0] > -SMALL_TURN && d[1] < SMALL_TURN && d[1] > -SMALL_TURN && d[2] < SMALL_TURN &&
         d[2] > -SMALL_TURN && dot > 0) {
-        int32_t d25[3], c25[3], t0, t1, t2, t3;
-        for (i = 0; i < 3; i++) d25[i] = rnd32(d[i], 5);
+        int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
+        int32_t t0, t1, t2, t3;
+        for (i = 0; i < 3; i++) d[i] = rnd32(d[i], 5); /* Q25 */
         for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
             int j = CYC[i + 1], m = CYC[i + 2];
-            c[i] = rnd32(d25[j] * z[m] - d25[m] * z[j], 11);
+            c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
         }
-        for (i = 0; i < 3; i++) c25[i] = rnd32(c[i], 5);
-        t0 = -(x * c25[0] + y * c25[1] + zz * c25[2]);
-        t1 = w * c25[0] + y * c25[2] - zz * c25[1];
-        t2 = w * c25[1] - x * c25[2] + zz * c25[0];
-        t3 = w * c25[2] + x * c25[1] - y * c25[0];
+        for (i = 0; i < 3; i++) n[i] = rnd32(c[i], 5); /* c in Q25 */
+        t0 = -(x * n[0] + y * n[1] + zz * n[2]);
+        t1 = w * n[0] + y * n[2] - zz * n[1];
+        t2 = w * n[1] - x * n[2] + zz * n[0];
+        t3 = w * n[2] + x * n[1] - y * n[0];
         q[0] = sat_add(q[0], rnd32(t0, 10));
         q[1] = sat_add(q[1], rnd32(t1, 10));
         q[2] = sat_add(q[2], rnd32(t2, 10));
         q[3] = sat_add(q[3], rnd32(t3, 10));
     } else {
-        /* the shortest arc (1 + n.z_I, n x z_I) normalised, in Q30 */
-        int32_t r[4], p[4];
-        r[0] = sat32((int64_t)Q30_ONE + dot);
-        for (i = 0; i < 3; i++) { /* c = n x z_I / 2, r = 2c (saturated) */
-            int j = CYC[i + 1], m = CYC[i + 2];
-            c[i] = rnd32(sat_sub(mul_q15(n[j], z[m]), mul_q15(n[m], z[j])), 1);
-            r[i + 1] = sat_add(c[i], c[i]);
-        }
-        if (r[0] < (1 << 8) && r[1] == 0 && r[2] == 0 && r[3] == 0) { r[0] = 0; r[1] = Q30_ONE; } /* opposite */
-        imuq_fx_normalize4(r);
-        qmul_q30(q, r, p);
-        renorm_q30(p);
-        for (i = 0; i < 4; i++) q[i] = p[i];
+        incl_arc(q, n, z, dot, c);
     }
     for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
+}
+
+/* the inclination's two steps (part 0: the low-pass, 1: the turn) */
+static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
+{
+    if (part == 0) incl_lowpass(f, fl);
+    else incl_turn(f);
 }
 
 /* One scalar Kalman measurement in normalised units, in four steps: kalman_begin for the bias block, then for
@@ -544,18 +581,17 @@ PHASE void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
  * diagonal: the two updates are independent).
  * The row is scaled by 2^c (its largest element then in [1/2, 1]: a 15-bit mantissa row, Q15), the innovation by
  * 2^c and the variance by 2^2c: the same measurement, the same update. */
-PHASE void kalman_begin(imuq_ahrs_q16_t *f, const int32_t h20[6], int64_t e20, int64_t w20, int blk)
+PHASE void kalman_begin(imuq_ahrs_q16_t *f, int32_t h[6], int64_t e20, int64_t w20, int blk)
 {
-    int32_t h[6];
     uint32_t m = 0;
     int sh = 0, c, i, j, i0 = 3 * blk;
     int64_t s, wt;
     if (blk == 0) f->sc_s = 0;
-    for (i = 0; i < 6; i++) if (fx_uabs(h20[i]) > m) m = fx_uabs(h20[i]);
+    for (i = 0; i < 6; i++) if (fx_uabs(h[i]) > m) m = fx_uabs(h[i]);
     if (m == 0) return;
     while (m < (1u << 14)) { m <<= 1; sh++; }
     while (m > (1u << 15)) { m = (m + 1u) >> 1; sh--; }
-    for (i = 0; i < 6; i++) h[i] = sh >= 0 ? h20[i] * (1 << sh) : rnd32(h20[i], (unsigned)-sh);
+    for (i = 0; i < 6; i++) h[i] = sh >= 0 ? h[i] * (1 << sh) : rnd32(h[i], (unsigned)-sh); /* in place: Q15 */
     c = sh + 5; /* h (as Q15) = h20 (as Q20) x 2^c */
     e20 = clamp64(e20, -((int64_t)1 << 40), (int64_t)1 << 40);
     f->sc_e = sat32(c >= 0 ? e20 * ((int64_t)1 << c) : rnd64(e20, (unsigned)-c));
@@ -623,16 +659,16 @@ PHASE void est_regressor(imuq_ahrs_q16_t *f, int i, int part)
 {
     uint32_t t_us = f->core.pend_est_time, n = f->core.pend_est_n;
     const int32_t *sum = part ? f->usum_p : f->gsum_p;
-    int32_t ra[9], qn = (int32_t)((UINT32_C(1) << 30) / n); /* 2^30 / n */
+    int32_t ra[3], qn = (int32_t)((UINT32_C(1) << 30) / n); /* 2^30 / n */
     int64_t acc = 0; /* the product with the estimate, rate25 */
     fac_t kb, kbd;
     int j, m;
     svf_factors(lp_k31(est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot, t_us, K_MAX31), &kb, &kbd);
-    rot_q15(f->acc, ra);
+    rot_row_q15(f->acc, i, ra);
     for (j = 0; j < 3; j++) {
         int64_t gb = 0;
         int32_t hin;
-        for (m = 0; m < 3; m++) gb += mul_q15(sum[3 * m + j], ra[3 * i + m]); /* Q15 (Q14) x n */
+        for (m = 0; m < 3; m++) gb += mul_q15(sum[3 * m + j], ra[m]); /* Q15 (Q14) x n */
         if (part == 0) {
             hin = f->sc[j] = rnd64s(smul(sat32(gb), qn), 30); /* Q15 */
             acc += rnd64(smul(hin, f->b25[j]), 15);
@@ -676,7 +712,7 @@ PHASE void est_prepare(imuq_ahrs_q16_t *f)
 PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
 {
     int64_t kt = per_t(f->core.pend_est_time);
-    int32_t h20[6], ra[9];
+    int32_t h20[6], ra[3];
     int j, m;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
         int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
@@ -685,8 +721,8 @@ PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
         kalman_begin(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv, blk);
     } else {
         int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
-        rot_q15(f->acc, ra);
-        for (m = 0; m < 3; m++) pe += mul_q15(f->phi_p[m], ra[3 * i + m]);
+        rot_row_q15(f->acc, i, ra);
+        for (m = 0; m < 3; m++) pe += mul_q15(f->phi_p[m], ra[m]);
         e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
         for (j = 0; j < 3; j++) {
             e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
@@ -727,7 +763,7 @@ PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
     int32_t aw = rnd32(a[0], 15), ax = rnd32(a[1], 15), ay = rnd32(a[2], 15), az = rnd32(a[3], 15);
     int32_t bw = rnd32(b[0], 15), bx = rnd32(b[1], 15), by = rnd32(b[2], 15), bz = rnd32(b[3], 15);
     int64_t tr = 0, zpz = 0;
-    int32_t q[4], r[9];
+    int32_t q[4], r[3];
     int i, j;
     /* q_acc (x) q_gyr in Q30: 16x16 products; both near unit length (renormalised to 2^-16), so every partial
      * sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
@@ -735,12 +771,12 @@ PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
     q[1] = aw * bx + ax * bw + ay * bz - az * by;
     q[2] = aw * by - ax * bz + ay * bw + az * bx;
     q[3] = aw * bz + ax * by - ay * bx + az * bw;
-    rot_q15(q, r);
+    rot_row_q15(q, 2, r);
     for (i = 0; i < 3; i++) {
         int64_t pz = 0;
         tr += f->p[PIDX[i][i]];
-        for (j = 0; j < 3; j++) pz += smul(f->p[PIDX[i][j]], r[6 + j]); /* Q45 */
-        zpz += smul(rnd64s(pz, 15), r[6 + i]);                /* Q45 */
+        for (j = 0; j < 3; j++) pz += smul(f->p[PIDX[i][j]], r[j]); /* Q45 */
+        zpz += smul(rnd64s(pz, 15), r[i]);                    /* Q45 */
     }
     f->sc_s = (tr - rnd64(zpz, 15)) / 2; /* Q30, <= 3/2 */
 }
@@ -810,11 +846,14 @@ PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
 
 /* The update: per sample the strapdown and the sums, per block end the rest step and the latch, one deferred
  * step of the latched blocks' work per update otherwise. g rate25 (clipped), a Q16 g (clamped; accel_ok). */
-static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
-                       uint32_t dt_us, uint32_t fl)
+/* The per-sample part (its arrays in its own frame, off the deferred steps' stack): returns the flags and in *end
+ * the blocks that ended (IMUQ_AHRS_END_*), or -1 when the update is complete (initialisation, dt = 0). */
+PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
+                            uint32_t dt_us, uint32_t fl, int *end)
 {
     int32_t rg[9], u10[3], a2 = 0;
-    int end, i;
+    int i;
+    *end = -1;
     for (i = 0; i < 3; i++) { int32_t v = fx_round32(a[i], 6); a2 += v * v; } /* |a|^2, Q20 from Q10 (< 2^30) */
     if (accel_ok && a2 < 4096) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
     if (sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
@@ -840,7 +879,17 @@ static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3
     phase_strapdown(f, g, dt_us, u10);
     rot_q15(f->gyr.q, rg);
     phase_accumulate(f, rg, g, a, accel_ok, u10);
-    end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    *end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    return fl;
+}
+
+/* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
+static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
+                       uint32_t dt_us, uint32_t fl)
+{
+    int end;
+    fl = phase_sample(f, g, a, accel_ok, sat, dt_us, fl, &end);
+    if (end < 0) return fl;
     fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
     return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
 }
@@ -871,24 +920,29 @@ uint32_t imuq_ahrs_update_q16(imuq_ahrs_q16_t *f, imuq_rate25_t gyro, imuq_vec3_
     return update(f, g, a, 1, sat, dt_us, fl);
 }
 
-uint32_t imuq_ahrs_update_raw_q16(imuq_ahrs_q16_t *f, imuq_raw_t raw, uint32_t dt_us)
+/* counts -> rate25 and Q16 g (sensor.h); returns 1 (saturated gyro) | 2 (usable accelerometer) */
+PHASE int raw_input(const imuq_ahrs_q16_t *f, const imuq_raw_t *raw, int32_t g[3], int32_t a[3])
 {
-    uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    imuq_rate25_t r;
-    imuq_vec3_q16_t av;
-    int32_t g[3], a[3];
-    int sat, accel_ok;
-    if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    sat = raw.gx >= 32767 || raw.gx <= -32767 || raw.gy >= 32767 || raw.gy <= -32767 || raw.gz >= 32767 ||
-          raw.gz <= -32767;
-    accel_ok = raw.ax < 32767 && raw.ax > -32767 && raw.ay < 32767 && raw.ay > -32767 && raw.az < 32767 &&
-               raw.az > -32767;
-    r = imuq_gyro_raw_to_rate25(raw, (imuq_gyro_range_t)f->core.gyro_range);
-    av = imuq_accel_raw_to_g_q16(raw, (imuq_accel_range_t)f->core.accel_range);
+    imuq_rate25_t r = imuq_gyro_raw_to_rate25(*raw, (imuq_gyro_range_t)f->core.gyro_range);
+    imuq_vec3_q16_t av = imuq_accel_raw_to_g_q16(*raw, (imuq_accel_range_t)f->core.accel_range);
+    int sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
+              raw->gz <= -32767;
+    int accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
+                   raw->az < 32767 && raw->az > -32767;
     g[0] = r.x; g[1] = r.y; g[2] = r.z;
     a[0] = av.x; a[1] = av.y; a[2] = av.z;
     if (sat) (void)clip_si(f, g, a); /* -32768 counts: clipped to the full scale as the SI entry does */
-    return update(f, g, a, accel_ok, sat, dt_us, fl);
+    return sat | (accel_ok << 1);
+}
+
+uint32_t imuq_ahrs_update_raw_q16(imuq_ahrs_q16_t *f, imuq_raw_t raw, uint32_t dt_us)
+{
+    uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
+    int32_t g[3], a[3];
+    int in;
+    if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
+    in = raw_input(f, &raw, g, a);
+    return update(f, g, a, in >> 1, in & 1, dt_us, fl);
 }
 
 void imuq_ahrs_get_quat_q30_q16(const imuq_ahrs_q16_t *f, int32_t q30[4])
