@@ -6,7 +6,7 @@ count(elf) -> {id: instructions executed from the call of bench_mark(id) to the 
 the marker's own call overhead included (subtract an empty pair measured in the same run); profile(elf) also
 gives {id: the deepest stack in that interval, bytes below the stack pointer at the bench_mark(id) call} (the
 code between two marks is called from the same frame, so that is the stack of what it calls).
-Usage: python bench/armcount.py ELF [--cpu m0|m3|m4]
+Usage: python bench/armcount.py ELF [--cpu m0|m3|m4|m7|m33]
 """
 from __future__ import annotations
 
@@ -21,7 +21,9 @@ from unicorn import arm_const
 
 CPUS = {"m0": getattr(arm_const, "UC_CPU_ARM_CORTEX_M0", None),
         "m3": getattr(arm_const, "UC_CPU_ARM_CORTEX_M3", None),
-        "m4": getattr(arm_const, "UC_CPU_ARM_CORTEX_M4", None)}
+        "m4": getattr(arm_const, "UC_CPU_ARM_CORTEX_M4", None),
+        "m7": getattr(arm_const, "UC_CPU_ARM_CORTEX_M7", None),
+        "m33": getattr(arm_const, "UC_CPU_ARM_CORTEX_M33", None)}
 MAX_INSNS = 400_000_000
 
 
@@ -55,7 +57,7 @@ def profile(path: str, cpu: str = "m4") -> Tuple[Dict[int, int], Dict[int, int]]
     for paddr, data in segs:
         uc.mem_write(paddr, data)
     sp, reset = struct.unpack("<II", bytes(uc.mem_read(0, 8)))
-    if cpu == "m4":
+    if cpu in ("m4", "m7", "m33"):
         # Unicorn does not model the CPACR side effect: enable the FPU directly as the start-up code would.
         try:
             uc.reg_write(arm_const.UC_ARM_REG_CPACR, 0xF << 20)

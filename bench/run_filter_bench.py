@@ -12,6 +12,7 @@ import armcount  # noqa: E402
 NS = 2000
 KINDS = {10000: "imuq_ahrs_update_raw_q16", 20000: "imuq_ahrs_update_q16 (rate25, g)",
          30000: "imuq_ahrs_update_raw_f32", 40000: "imuq_ahrs_update_f32 (rad/s, g)"}
+TARGETS = (("m0", "m0"), ("m4", "m4f"), ("m7", "m7"), ("m33", "m33"))  # Unicorn model, build dir
 OBJS = ("ahrs", "ahrs_q16", "integrate_q16", "sensor", "ahrs_f32", "integrate_f32", "sensor_f32")
 
 
@@ -23,7 +24,7 @@ def text_size(obj: Path) -> int:
 def main() -> int:
     build = Path(sys.argv[1])
     res = {}
-    for cpu, tag in (("m0", "m0"), ("m4", "m4f")):
+    for cpu, tag in TARGETS:
         counts, stack = armcount.profile(str(build / f"bench/{tag}/filter_bench.elf"), cpu)
         overhead, mark_stack = counts[0], stack[0]
         res[tag] = {}
@@ -36,7 +37,7 @@ def main() -> int:
           " deferred work included); stack: the deepest, bytes below the caller's stack pointer")
     print(f"{'update':34} {'target':6} {'mean':>6} {'min':>6} {'max':>6} {'max/mean':>8} {'stack':>6}")
     for base, name in KINDS.items():
-        for tag in ("m0", "m4f"):
+        for _, tag in TARGETS:
             m, lo, hi, st = res[tag][base]
             print(f"{name:34} {tag.upper():6} {m:6.0f} {lo:6d} {hi:6d} {hi / m:8.2f} {st:6d}")
     q, f = res["m0"][10000][0], res["m0"][30000][0]

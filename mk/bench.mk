@@ -7,6 +7,12 @@ $(BUILD)/bench/m0/%.elf: bench/%.c $(BENCH_COMMON) $(BUILD)/m0/libimuq.a
 $(BUILD)/bench/m4f/%.elf: bench/%.c $(BENCH_COMMON) $(BUILD)/m4f/libimuq.a
 	@mkdir -p $(@D)
 	$(ARM_CC) $(M4F_FLAGS) $(ARM_CFLAGS) -Ibench $< $(BENCH_COMMON) $(BUILD)/m4f/libimuq.a $(BENCH_LDFLAGS) -lm -o $@
+$(BUILD)/bench/m7/%.elf: bench/%.c $(BENCH_COMMON) $(BUILD)/m7/libimuq.a
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M7_FLAGS) $(ARM_CFLAGS) -Ibench $< $(BENCH_COMMON) $(BUILD)/m7/libimuq.a $(BENCH_LDFLAGS) -lm -o $@
+$(BUILD)/bench/m33/%.elf: bench/%.c $(BENCH_COMMON) $(BUILD)/m33/libimuq.a
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M33_FLAGS) $(ARM_CFLAGS) -Ibench $< $(BENCH_COMMON) $(BUILD)/m33/libimuq.a $(BENCH_LDFLAGS) -lm -o $@
 
 .PHONY: bench-quat
 bench-quat: $(BUILD)/bench/m0/quat_bench.elf $(BUILD)/bench/m4f/quat_bench.elf $(VENV_STAMP)

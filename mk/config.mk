@@ -16,6 +16,9 @@ SAN_CFLAGS := $(WARN) -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefine
 M0_FLAGS := -mcpu=cortex-m0 -mthumb -mfloat-abi=soft
 M3_FLAGS := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
 M4F_FLAGS := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+# bench only (instruction counts): the Cortex-M7 (double-precision FPU) and the Cortex-M33 (RP2350, STM32U5 class)
+M7_FLAGS := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+M33_FLAGS := -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16
 ARM_CFLAGS := $(WARN) -Os -g -ffreestanding -ffunction-sections -fdata-sections -Ilib/include
 
 # Installs what is missing (apt-get as root); prints what to do otherwise. Stamp = checked once per build dir.

@@ -5,6 +5,8 @@ HOST_OBJS := $(patsubst lib/src/%.c,$(BUILD)/host/%.o,$(LIB_SRCS))
 M0_OBJS := $(patsubst lib/src/%.c,$(BUILD)/m0/%.o,$(LIB_SRCS))
 M4F_OBJS := $(patsubst lib/src/%.c,$(BUILD)/m4f/%.o,$(LIB_SRCS))
 M3_OBJS := $(patsubst lib/src/%.c,$(BUILD)/m3/%.o,$(LIB_SRCS))
+M7_OBJS := $(patsubst lib/src/%.c,$(BUILD)/m7/%.o,$(LIB_SRCS))
+M33_OBJS := $(patsubst lib/src/%.c,$(BUILD)/m33/%.o,$(LIB_SRCS))
 
 $(BUILD)/host/%.o: lib/src/%.c $(LIB_HDRS)
 	@mkdir -p $(@D)
@@ -18,6 +20,17 @@ $(BUILD)/m3/%.o: lib/src/%.c $(LIB_HDRS) $(DEPS_STAMP)
 $(BUILD)/m4f/%.o: lib/src/%.c $(LIB_HDRS) $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(M4F_FLAGS) $(ARM_CFLAGS) -c $< -o $@
+
+$(BUILD)/m7/%.o: lib/src/%.c $(LIB_HDRS) $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M7_FLAGS) $(ARM_CFLAGS) -c $< -o $@
+$(BUILD)/m33/%.o: lib/src/%.c $(LIB_HDRS) $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M33_FLAGS) $(ARM_CFLAGS) -c $< -o $@
+$(BUILD)/m7/libimuq.a: $(M7_OBJS)
+	rm -f $@ && $(ARM_AR) rcs $@ $^
+$(BUILD)/m33/libimuq.a: $(M33_OBJS)
+	rm -f $@ && $(ARM_AR) rcs $@ $^
 
 $(BUILD)/libimuq.a: $(HOST_OBJS)
 	rm -f $@ && ar rcs $@ $^
