@@ -21,8 +21,11 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                     "through the Q16 filter with the device's ranges, boots and calibration windows, giving the "
                     "device's quaternions bit for bit when the log holds every sample since the boot (default; "
                     "--arith f32 / --mode gyro use its SI columns). The output is written to a temporary file and "
-                    "renamed into place when complete.")
-    p.add_argument("input", type=Path, help="IMU CSV (or .csv.gz)")
+                    "renamed into place when complete. A PX4 flight log (ULog, .ulg) gives its IMU (sensor_combined, "
+                    "or sensor_gyro + sensor_accel) turned from PX4's FRD to FLU, at the log's own times; a ROS 2 "
+                    "bag (MCAP) gives its sensor_msgs/msg/Imu messages (--topic, or the only Imu topic) at their "
+                    "header stamps (both need the robotics extra).")
+    p.add_argument("input", type=Path, help="IMU CSV (or .csv.gz), PX4 ULog (.ulg) or ROS 2 MCAP (.mcap)")
     p.add_argument("-o", "--output", required=True, type=Path, help="orientation CSV to write")
     p.add_argument("--arith", choices=("q16", "f32"), default="q16", help="arithmetic (default q16)")
     p.add_argument("--mode", choices=("ahrs", "gyro"), default="ahrs",
@@ -33,6 +36,8 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                    help="accelerometer full scale in g (default 16)")
     p.add_argument("--quantize", action="store_true",
                    help="q16: round the samples to the sensor counts of the ranges first (saturating)")
+    p.add_argument("--topic", default=None,
+                   help="MCAP: the sensor_msgs/msg/Imu topic to replay (default: the only one)")
     add_force(p)
     add_frame_arg(p)
     p.set_defaults(func=run)
@@ -44,6 +49,9 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([args.output], [args.input], args.force)
     if args.input.is_dir():
         raise CliError(f"{args.input} is a directory, not an IMU CSV")
+    from .. import mcapio, ulog
+    if ulog.is_ulog(args.input) or mcapio.is_mcap(args.input):
+        return _run_robotics(args)
     try:
         with progress.bar(f"replay {args.input.name}") as update:
             if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs":
@@ -64,4 +72,26 @@ def run(args: argparse.Namespace) -> int:
         print(f"imuq replay: note: {note}", file=sys.stderr)
     exact = "" if notes else "; the device's Q16 quaternions, bit for bit"
     print(f"imuq replay: device replay of {n} raw samples ({boots} boot(s)) -> {args.output}{exact}")
+    return 0
+
+
+def _run_robotics(args: argparse.Namespace) -> int:
+    """A PX4 ULog or a ROS 2 MCAP: its IMU through the filter into the usual CSV."""
+    from .. import mcapio, progress, ulog
+    try:
+        with progress.bar(f"replay {args.input.name}") as update:
+            if ulog.is_ulog(args.input):
+                n, notes = ulog.replay_ulog(args.input, args.output, args.arith, args.mode, args.gyro_range,
+                                            args.accel_range, args.frame, args.quantize, progress=update)
+            else:
+                n, notes = mcapio.replay_mcap(args.input, args.output, args.arith, args.mode, args.gyro_range,
+                                              args.accel_range, args.frame, args.quantize, topic=args.topic,
+                                              progress=update)
+    except (ulog.UlogError, mcapio.McapError) as exc:
+        raise CliError(str(exc)) from None
+    except OutputError as exc:
+        raise write_error(exc) from None
+    for note in notes:
+        print(f"imuq replay: {note}", file=sys.stderr)
+    print(f"imuq replay: {n} samples -> {args.output}")
     return 0

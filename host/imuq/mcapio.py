@@ -1,0 +1,302 @@
+"""ROS 2 / Foxglove MCAP out and in.
+
+Out (McapImuWriter): per sample a ROS 2 sensor_msgs/msg/Imu on IMU_TOPIC (orientation, angular velocity, linear
+acceleration in the body frame FLU and the earth frame ENU of REP 103, REP 145's Imu conventions), the same attitude
+as Foxglove's foxglove_msgs/msg/PoseInFrame on POSE_TOPIC (Foxglove's 3D panel shows it without setup) and a
+tf2_msgs/msg/TFMessage on /tf (world -> frame_id: the board turning in any ROS 2 tool), all CDR-encoded with
+mcap-ros2-support's writer, zstd chunks with their indexes and the summary. The file is written to a temporary
+name and renamed into place when complete (csvio.OutputFile): nothing or a whole file.
+
+Covariances: the filter keeps no orientation covariance (its state has the gyro bias and scale uncertainties, not
+the attitude's), so every covariance is all zeros, "unknown" by the message's definition; a field the input does
+not have (an orientation-only CSV has no rates or accelerations) has element 0 set to -1, "not provided", as
+sensor_msgs/msg/Imu asks.
+
+In (read_imu_blocks / replay_mcap): the sensor_msgs/msg/Imu messages of one topic, streamed chunk by chunk with
+mcap's reader and mcap-ros2-support's decoder (memory does not grow with the bag), their header stamps as the
+sample times, angular velocity and linear acceleration as they are (REP 103: FLU body axes).
+"""
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+PathLike = Union[str, Path]
+MAGIC = b"\x89MCAP0\r\n"
+EXTRA = "robotics"
+IMU_TYPE = "sensor_msgs/msg/Imu"
+POSE_TYPE = "foxglove_msgs/msg/PoseInFrame"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+IMU_TOPIC, POSE_TOPIC, TF_TOPIC = "/imu/data", "/imu/pose", "/tf"
+DEFAULT_FRAME_ID, WORLD_FRAME_ID = "imu_link", "world"
+BLOCK = 1 << 15
+
+_SEP = "=" * 80 + "\n"
+_TIME = "int32 sec\nuint32 nanosec\n"
+_HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
+_QUAT = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+_VEC3 = "float64 x\nfloat64 y\nfloat64 z\n"
+
+
+def _msgdef(main: str, deps: Sequence[Tuple[str, str]]) -> str:
+    """A ROS 2 .msg definition with its dependencies, as `ros2 bag record` writes it into MCAP."""
+    return main + "".join(f"{_SEP}MSG: {name}\n{text}" for name, text in deps)
+
+
+IMU_MSGDEF = _msgdef(
+    "std_msgs/Header header\n"
+    "geometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n"
+    "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+    "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n",
+    [("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME), ("geometry_msgs/Quaternion", _QUAT),
+     ("geometry_msgs/Vector3", _VEC3)])
+POSE_MSGDEF = _msgdef(
+    "builtin_interfaces/Time timestamp\nstring frame_id\ngeometry_msgs/Pose pose\n",
+    [("builtin_interfaces/Time", _TIME), ("geometry_msgs/Pose", "geometry_msgs/Point position\n"
+                                                                  "geometry_msgs/Quaternion orientation\n"),
+     ("geometry_msgs/Point", _VEC3), ("geometry_msgs/Quaternion", _QUAT)])
+TF_MSGDEF = _msgdef(
+    "geometry_msgs/TransformStamped[] transforms\n",
+    [("geometry_msgs/TransformStamped", "std_msgs/Header header\nstring child_frame_id\n"
+                                        "geometry_msgs/Transform transform\n"),
+     ("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME),
+     ("geometry_msgs/Transform", "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"),
+     ("geometry_msgs/Vector3", _VEC3), ("geometry_msgs/Quaternion", _QUAT)])
+
+
+class McapError(ValueError):
+    """An MCAP that cannot be used (the message says why, in one line)."""
+
+
+def is_mcap(path: PathLike) -> bool:
+    """True when the file starts with the MCAP magic bytes (whatever its name)."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(len(MAGIC)) == MAGIC
+    except OSError:
+        return False
+
+
+def _need() -> None:
+    try:
+        import mcap  # noqa: F401
+        import mcap_ros2  # noqa: F401
+    except ImportError:
+        raise McapError(f"ROS 2 MCAP needs mcap and mcap-ros2-support: pip install \"imuq[{EXTRA}]\"") from None
+
+
+def _stamp(t_ns: int) -> Dict[str, int]:
+    return {"sec": int(t_ns // 1_000_000_000), "nanosec": int(t_ns % 1_000_000_000)}
+
+
+_UNKNOWN = [0.0] * 9
+_NOT_PROVIDED = [-1.0] + [0.0] * 8
+
+
+class McapImuWriter:
+    """sensor_msgs/msg/Imu + foxglove_msgs/msg/PoseInFrame + /tf per sample into an MCAP file (a temporary name
+    renamed into place by commit; close without commit removes it). Times: ns since the log's zero (t >= 0)."""
+
+    def __init__(self, path: PathLike, frame_id: str = DEFAULT_FRAME_ID, world_frame_id: str = WORLD_FRAME_ID,
+                 metadata: Optional[Dict[str, str]] = None) -> None:
+        _need()
+        from mcap_ros2.writer import Writer
+
+        from .csvio import OutputFile
+        self.frame_id, self.world = frame_id, world_frame_id
+        self.out = OutputFile(path)
+        self.fh = open(self.out.fd, "wb", closefd=False)
+        self.messages = 0
+        try:
+            self.w = Writer(self.fh)
+            self.imu = self.w.register_msgdef(IMU_TYPE, IMU_MSGDEF)
+            self.pose = self.w.register_msgdef(POSE_TYPE, POSE_MSGDEF)
+            self.tf = self.w.register_msgdef(TF_TYPE, TF_MSGDEF)
+            if metadata:
+                self.w.add_metadata("imuq", metadata)
+        except BaseException:
+            self.close()
+            raise
+
+    def write(self, t_ns: int, q: Optional[Sequence[float]], gyro: Optional[Sequence[float]] = None,
+              accel: Optional[Sequence[float]] = None) -> None:
+        """One sample: q w,x,y,z body FLU -> earth ENU (None: orientation not provided), gyro rad/s and accel m/s^2
+        in FLU (None: not provided)."""
+        st = _stamp(t_ns)
+        if q is not None:
+            w, x, y, z = (float(v) for v in q)
+            quat = {"x": x, "y": y, "z": z, "w": w}
+        else:
+            quat = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 0.0}
+        g = [float(v) for v in gyro] if gyro is not None else [0.0, 0.0, 0.0]
+        a = [float(v) for v in accel] if accel is not None else [0.0, 0.0, 0.0]
+        msg = {"header": {"stamp": st, "frame_id": self.frame_id},
+               "orientation": quat, "orientation_covariance": _UNKNOWN if q is not None else _NOT_PROVIDED,
+               "angular_velocity": dict(zip("xyz", g)),
+               "angular_velocity_covariance": _UNKNOWN if gyro is not None else _NOT_PROVIDED,
+               "linear_acceleration": dict(zip("xyz", a)),
+               "linear_acceleration_covariance": _UNKNOWN if accel is not None else _NOT_PROVIDED}
+        self.w.write_message(IMU_TOPIC, self.imu, msg, log_time=t_ns, publish_time=t_ns, sequence=self.messages)
+        if q is not None:
+            zero = {"x": 0.0, "y": 0.0, "z": 0.0}
+            self.w.write_message(POSE_TOPIC, self.pose,
+                                 {"timestamp": st, "frame_id": self.world,
+                                  "pose": {"position": zero, "orientation": quat}},
+                                 log_time=t_ns, publish_time=t_ns, sequence=self.messages)
+            self.w.write_message(TF_TOPIC, self.tf,
+                                 {"transforms": [{"header": {"stamp": st, "frame_id": self.world},
+                                                  "child_frame_id": self.frame_id,
+                                                  "transform": {"translation": zero, "rotation": quat}}]},
+                                 log_time=t_ns, publish_time=t_ns, sequence=self.messages)
+        self.messages += 1
+
+    def write_block(self, t_us: NDArray[np.int64], q: Optional[NDArray[np.float64]],
+                    gyro: Optional[NDArray[np.float64]] = None, accel: Optional[NDArray[np.float64]] = None) -> None:
+        ql = q.tolist() if q is not None else None
+        gl = gyro.tolist() if gyro is not None else None
+        al = accel.tolist() if accel is not None else None
+        for i, t in enumerate(np.asarray(t_us, np.int64).tolist()):
+            self.write(t * 1000, ql[i] if ql is not None else None, gl[i] if gl is not None else None,
+                       al[i] if al is not None else None)
+
+    def commit(self) -> None:
+        self.w.finish()
+        self.fh.flush()
+        self.fh.close()
+        self.out.commit()
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.fh.close()
+        self.out.close()
+
+    def __enter__(self) -> "McapImuWriter":
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        try:
+            if exc_type is None:
+                self.commit()
+        finally:
+            self.close()
+
+
+# ---- in ------------------------------------------------------------------------------------------------------
+def _reader(fh: Any) -> Any:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    return make_reader(fh, decoder_factories=[DecoderFactory()])
+
+
+def imu_topics(path: PathLike) -> List[str]:
+    """The topics of sensor_msgs/msg/Imu in an MCAP's summary."""
+    _need()
+    with open(path, "rb") as fh:
+        try:
+            summary = _reader(fh).get_summary()
+        except Exception as exc:
+            raise McapError(f"{path}: not a readable MCAP ({type(exc).__name__}: {exc})") from None
+    if summary is None:
+        raise McapError(f"{path}: the MCAP has no summary (truncated, or written without one): cannot list its "
+                        f"topics")
+    return sorted({c.topic for c in summary.channels.values()
+                   if c.schema_id in summary.schemas and summary.schemas[c.schema_id].name == IMU_TYPE})
+
+
+def choose_topic(path: PathLike, topic: Optional[str]) -> str:
+    topics = imu_topics(path)
+    if topic is not None:
+        if topic not in topics:
+            raise McapError(f"{path}: no {IMU_TYPE} topic {topic!r}"
+                            + (f" (its Imu topics: {', '.join(topics)})" if topics else " (it has no Imu topic)"))
+        return topic
+    if not topics:
+        raise McapError(f"{path}: no {IMU_TYPE} topic in this MCAP")
+    if len(topics) > 1:
+        raise McapError(f"{path}: {len(topics)} {IMU_TYPE} topics ({', '.join(topics)}): choose one with --topic")
+    return topics[0]
+
+
+def read_imu_blocks(path: PathLike, topic: str, block: int = BLOCK
+                    ) -> Iterator[Tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]]:
+    """(t_us from header.stamp, gyro (n,3) rad/s, accel (n,3) m/s^2) per block of messages, in the file's order,
+    streamed; McapError for a message without an accelerometer or a rate, a non-finite value, or a damaged file."""
+    _need()
+    t: List[int] = []
+    g: List[Tuple[float, float, float]] = []
+    a: List[Tuple[float, float, float]] = []
+    n = 0
+    with open(path, "rb") as fh:
+        it = _reader(fh).iter_decoded_messages(topics=[topic], log_time_order=False)
+        while True:
+            try:
+                item = next(it, None)
+            except Exception as exc:  # mcap's EndOfFile, CRC and record errors; a CDR that does not decode
+                raise McapError(f"{path}: damaged MCAP after {n} {topic} messages "
+                                f"({type(exc).__name__}: {exc}); nothing written") from None
+            if item is None:
+                break
+            m = item.decoded_message
+            n += 1
+            if m.angular_velocity_covariance[0] == -1.0 or m.linear_acceleration_covariance[0] == -1.0:
+                raise McapError(f"{path}: {topic} message {n} has no "
+                                f"{'angular velocity' if m.angular_velocity_covariance[0] == -1.0 else 'linear acceleration'} "
+                                f"(its covariance[0] is -1): the filter needs both")
+            s = m.header.stamp
+            t.append(int(s.sec) * 1_000_000_000 + int(s.nanosec))
+            v, la = m.angular_velocity, m.linear_acceleration
+            g.append((v.x, v.y, v.z))
+            a.append((la.x, la.y, la.z))
+            if len(t) >= block:
+                yield _block(t, g, a)
+                t, g, a = [], [], []
+    if t:
+        yield _block(t, g, a)
+    elif n == 0:
+        raise McapError(f"{path}: {topic} holds no message")
+
+
+def _block(t: List[int], g: List[Tuple[float, float, float]], a: List[Tuple[float, float, float]]
+           ) -> Tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    t_ns = np.asarray(t, np.int64)
+    return (t_ns + 500) // 1000, np.asarray(g, np.float64), np.asarray(a, np.float64)
+
+
+def replay_mcap(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "ahrs", gyro_range_dps: int = 2000,
+                accel_range_g: int = 16, frame: str = "enu", quantize: bool = False, topic: Optional[str] = None,
+                progress: Optional[Callable[[int, int], None]] = None) -> Tuple[int, List[str]]:
+    """BAG.mcap -> est.csv: the Imu messages of `topic` (or the only Imu topic) through the filter, in blocks; t in
+    the output = header.stamp in s. Returns (rows, notes)."""
+    from . import convention, csvio
+    from .replay import EstimateStream, _q16_in_frame
+    topic = choose_topic(src, topic)
+    est = EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
+    comments = [f"imuq replay: ROS 2 MCAP {Path(src).name}, {IMU_TYPE} on {topic} (REP 103: FLU body axes)",
+                f"imuq replay: arith={arith} mode={mode} gyro_range={gyro_range_dps}dps accel_range={accel_range_g}g"
+                + (" quantized" if quantize and arith == "q16" else ""), convention.comment(frame)]
+    n = 0
+    last: Optional[int] = None
+    with csvio.CsvWriter(dst, csvio.QUAT_COLUMNS, comments, kind="q16" if arith == "q16" else "float") as out:
+        for t_us, gyro, accel in read_imu_blocks(src, topic):
+            d = np.diff(t_us, prepend=t_us[0] - 1 if last is None else last)
+            if np.any(d <= 0):
+                i = int(np.argmax(d <= 0))
+                raise McapError(f"{src}: {topic} message {n + i + 1}: header.stamp {t_us[i] / 1e6:.6f} s does not "
+                                f"come after the previous message's ({'the same microsecond' if d[i] == 0 else 'earlier'}"
+                                f"): the IMU's time must increase; nothing written")
+            bad = ~(np.all(np.isfinite(gyro), axis=1) & np.all(np.isfinite(accel), axis=1))
+            if bad.any():
+                raise McapError(f"{src}: {topic} message {n + int(np.argmax(bad)) + 1}: non-finite value; nothing "
+                                f"written")
+            last = int(t_us[-1])
+            q = est.run(t_us, gyro, accel)
+            if arith == "q16":
+                out.write_block(t_us, _q16_in_frame(q, frame))
+            else:
+                out.write_block(t_us / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
+            n += len(t_us)
+    return n, [f"IMU from {topic}: {n} messages"]
