@@ -311,6 +311,7 @@ class FlightSeries:
     _pending_missed: float = 0.0
     _device_last: Dict[str, int] = field(default_factory=dict)
     _reset_pending: bool = False
+    truth_label: str = "truth"  # what the truth is called in the legend (a ULog's: the autopilot's reference)
 
     def __post_init__(self) -> None:
         for name in ("roll", "pitch", "yaw") + QUAT + ("err_incl", "err_unaligned"):
@@ -411,6 +412,7 @@ class FlightSeries:
             self.curves[name].add(q[:, k])
         self.samples += n
         if truth_q is not None:
+            self._add_truth_angles(np.asarray(truth_q, np.float64))
             if self.errors is None:
                 self.errors = ErrorStats()
             ok = np.all(np.isfinite(truth_q), axis=1) & np.all(np.isfinite(q), axis=1) & \
@@ -424,6 +426,24 @@ class FlightSeries:
                 raw[ok] = np.degrees(a_raw)
             self.curves["err_incl"].add(incl)
             self.curves["err_unaligned"].add(raw)
+
+    def _add_truth_angles(self, truth_q: np.ndarray) -> None:
+        """The truth's (or reference's) roll/pitch/yaw, drawn over the estimate's: NaN where it has none; roll and
+        yaw unwrapped across its finite samples and blocks, as the estimate's."""
+        ok = np.all(np.isfinite(truth_q), axis=1)
+        eul = np.full((len(truth_q), 3), np.nan)
+        if ok.any():
+            eul[ok] = euler_deg_array(truth_q[ok])
+        for k, name in ((0, "truth_roll"), (1, "truth_pitch"), (2, "truth_yaw")):
+            v = eul[:, k]
+            if k != 1 and ok.any():
+                prev = self._unwrap_last.get(name)
+                f = v[ok] if prev is None else np.concatenate([[prev], v[ok]])
+                un = np.degrees(np.unwrap(np.radians(f)))
+                v = v.copy()
+                v[ok] = un if prev is None else un[1:]
+                self._unwrap_last[name] = float(v[ok][-1])
+            self.curves.setdefault(name, Envelope()).add(v)
 
     def _widths(self) -> np.ndarray:
         """The time each bin stands for: bin_s, the last bin the summed length of its record intervals."""
@@ -512,9 +532,10 @@ def read_csv(path: PathLike) -> Dict[str, np.ndarray]:
 
 
 def series_from_file(path: PathLike, truth_path: Optional[PathLike] = None,
-                     progress: Optional[Callable[[int, int], None]] = None) -> FlightSeries:
+                     progress: Optional[Callable[[int, int], None]] = None,
+                     truth_label: str = "truth") -> FlightSeries:
     """The FlightSeries of a log or replay output read block by block (and of its truth file)."""
-    s = FlightSeries()
+    s = FlightSeries(truth_label=truth_label)
     truth = TruthCursor(truth_path) if truth_path is not None else None
     try:
         reader = csvio.TableReader(path, ("t",) + QUAT, exact=False, allow_time_resets=RESET, progress=progress)
@@ -569,6 +590,10 @@ def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
     curve(ax, "roll", "roll", wrap=True)
     curve(ax, "pitch", "pitch")
     curve(ax, "yaw", "yaw", wrap=True)
+    if "truth_roll" in s.curves:  # the truth (or reference) dashed over the estimate, in the same colours
+        for k, name in enumerate(("roll", "pitch", "yaw")):
+            curve(ax, f"truth_{name}", f"{name} ({s.truth_label})", wrap=name != "pitch", color=f"C{k}", ls="--",
+                  alpha=0.7)
     ax.set_ylabel("angle [deg]")
     ax.set_ylim(-185, 185)
     ax.set_title("roll / pitch / yaw (lines break where roll or yaw wraps at +-180 deg)")
@@ -684,11 +709,12 @@ def check_image_path(path: PathLike) -> str:
 
 
 def save_plot(log_path: PathLike, out_path: PathLike, truth_path: Optional[PathLike] = None, dpi: int = 100,
-              progress: Optional[Callable[[int, int], None]] = None) -> Figure:
+              progress: Optional[Callable[[int, int], None]] = None, truth_label: str = "truth",
+              title: Optional[str] = None) -> Figure:
     """log (and truth) read block by block -> image file, written to a temporary file renamed into place."""
     fmt = check_image_path(out_path)
-    s = series_from_file(log_path, truth_path, progress)
-    fig = draw(s, title=f"imuq flight: {Path(log_path).name}")
+    s = series_from_file(log_path, truth_path, progress, truth_label)
+    fig = draw(s, title=title or f"imuq flight: {Path(log_path).name}")
     try:
         Path(out_path).parent.mkdir(parents=True, exist_ok=True)
         with csvio.OutputFile(out_path) as out:

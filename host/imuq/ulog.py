@@ -272,18 +272,25 @@ class ReferenceFile:
 
 
 def write_reference_on(est_path: PathLike, ulog_path: PathLike, dst: PathLike, skip_s: float = 0.0,
-                       progress: Optional[Callable[[int, int], None]] = None) -> ReferenceFile:
+                       progress: Optional[Callable[[int, int], None]] = None,
+                       turn_deg: float = 0.0) -> ReferenceFile:
     """A truth CSV (t,qw,qx,qy,qz) of the ULog's vehicle_attitude at every time of the estimate `est_path`, in the
     estimate's frame convention (its '# frame:' line): eval and plot then match it row for row; with the heading
-    difference of the estimate to it (ReferenceFile)."""
+    difference of the estimate to it (ReferenceFile). turn_deg turns the reference about the earth's vertical
+    first (the plot: a 6-axis estimate's heading offset removed, so the curves overlay)."""
     from . import convention, csvio
+    from . import rotation as rot
     frame = convention.frame_of(csvio.leading_comments(est_path))
     ref = read_reference(ulog_path, frame)
+    if turn_deg:
+        up = np.array([0.0, 0.0, -1.0 if frame == "ned" else 1.0])  # the vertical, counter-clockwise from above
+        ref.q = rot.mul(rot.from_axis_angle(up, np.radians(turn_deg)), ref.q)
     rows = missing = 0
     heading: List[NDArray[np.float32]] = []
     reader = csvio.TableReader(est_path, csvio.QUAT_COLUMNS, exact=False, progress=progress)
     comments = [f"reference: {ATTITUDE_TOPIC} ({ref.time_field}) of {Path(ulog_path).name}, interpolated at the "
-                f"times of {Path(est_path).name}", convention.comment(frame)]
+                f"times of {Path(est_path).name}" + (f", turned {turn_deg:.3f} deg about the vertical"
+                                                     if turn_deg else ""), convention.comment(frame)]
     skip_us = int(round(skip_s * 1e6))
     blocks = reader.rows_only()
     with csvio.CsvWriter(dst, csvio.QUAT_COLUMNS, comments) as out, contextlib.closing(blocks):

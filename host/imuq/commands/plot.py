@@ -18,7 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "minimum and maximum of each bucket of samples).")
     p.add_argument("csv", type=Path, help="orientation CSV (t,qw,qx,qy,qz, optional flags,seq)")
     p.add_argument("-o", "--output", type=Path, required=True, help="image to write (.png, .svg, .pdf, ...)")
-    p.add_argument("--truth", type=Path, default=None, help="truth CSV t,qw,qx,qy,qz to compare with")
+    p.add_argument("--truth", type=Path, default=None,
+                   help="truth CSV t,qw,qx,qy,qz to compare with, or a PX4 ULog (.ulg): its vehicle_attitude, the "
+                        "autopilot's own estimate, as the reference")
     p.add_argument("--dpi", type=integer("--dpi", 20, 400), default=100, help="resolution (20..400, default 100)")
     add_force(p)
     p.set_defaults(func=run)
@@ -32,10 +34,37 @@ def run(args: argparse.Namespace) -> int:
     for path in (args.csv, args.truth):
         if path is not None and path.is_dir():
             raise CliError(f"{path} is a directory, not a CSV file")
+    from .. import ulog
     try:
-        with progress.bar(f"plot {args.csv.name}") as update:
-            save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update)
+        if args.truth is not None and ulog.is_ulog(args.truth):
+            _plot_ulog(args)
+        else:
+            with progress.bar(f"plot {args.csv.name}") as update:
+                save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update)
     except OutputError as exc:
         raise write_error(exc) from None
     print(f"imuq plot: wrote {args.output}")
     return 0
+
+
+def _plot_ulog(args: argparse.Namespace) -> None:
+    """The estimate over a ULog's vehicle_attitude (written on the estimate's times into a temporary CSV)."""
+    import tempfile
+
+    from .. import csvio, progress, ulog
+    from ..plot import save_plot
+    with tempfile.TemporaryDirectory(prefix="imuq-plot-") as tmp:
+        ref_csv = Path(tmp) / "reference.csv"
+        try:
+            with progress.bar(f"plot {args.csv.name}") as update:
+                # a 6-axis estimate's heading starts anywhere: the reference turned by the circular-mean heading
+                # difference, so that the curves overlay (the legend says by how much)
+                off = ulog.write_reference_on(args.csv, args.truth, ref_csv, progress=update).heading_offset_deg
+                off = 0.0 if off != off else off
+                ulog.write_reference_on(args.csv, args.truth, ref_csv, turn_deg=off)
+                save_plot(args.csv, args.output, ref_csv, dpi=args.dpi,
+                          truth_label=f"PX4 EKF2, heading {off:+.1f} deg",
+                          title=f"imuq: {args.csv.name} against the autopilot's vehicle_attitude of "
+                                f"{args.truth.name}")
+        except (ulog.UlogError, csvio.CsvFormatError) as exc:
+            raise CliError(str(exc)) from None
