@@ -300,3 +300,100 @@ def replay_mcap(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                 out.write_block(t_us / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
             n += len(t_us)
     return n, [f"IMU from {topic}: {n} messages"]
+
+
+# ---- conversion of imuq's files ----------------------------------------------------------------------------------
+def header_columns(path: PathLike) -> List[str]:
+    """The column names of a CSV (its first line that is not a comment), plain or gzip; [] when there is none."""
+    from . import csvio
+    try:
+        fh, _, _ = csvio.open_binary(path)
+    except csvio.CsvFormatError as exc:
+        raise McapError(str(exc)) from None
+    with fh:
+        for line in fh:
+            s = line.strip().lstrip(csvio.BOM).decode("utf-8", errors="replace")
+            if s and not s.startswith("#"):
+                return [c.strip() for c in s.split(",")]
+    return []
+
+
+def convert_to_mcap(src: PathLike, dst: PathLike, arith: str = "q16", frame_id: str = DEFAULT_FRAME_ID,
+                    world_frame_id: str = WORLD_FRAME_ID,
+                    progress: Optional[Callable[[int, int], None]] = None) -> Tuple[int, str]:
+    """An imuq file -> MCAP (McapImuWriter): an orientation CSV (t,qw,qx,qy,qz: a replay output, an `imuq log`
+    flight) gives the orientation only; an IMU CSV (t,gx..az) or an `imuq log --raw` file runs the filter (arith)
+    and gives orientation, rates and accelerations; a PX4 ULog its IMU likewise. A '# device reset' (the device's
+    clock starting again) continues the time one typical interval after the last sample. Returns (samples, what
+    was written)."""
+    from . import convention, csvio, ulog
+    from .replay import _RESET, EstimateStream
+    meta = {"source": Path(src).name, "imuq_arith": arith, "frames": "REP 103: body FLU, earth ENU"}
+    if ulog.is_ulog(src):
+        imu = ulog.read_imu(src)
+        est = EstimateStream(arith)
+        with McapImuWriter(dst, frame_id, world_frame_id, meta) as w:
+            for i in range(0, len(imu.t_us), BLOCK):
+                t = imu.t_us[i:i + BLOCK]
+                g, a = imu.gyro[i:i + BLOCK], imu.accel[i:i + BLOCK]
+                q = est.run(t, g, a)
+                w.write_block(t, q.astype(np.float64) / (65536.0 if arith == "q16" else 1.0), g, a)
+        return len(imu.t_us), f"orientation ({arith} filter), angular velocity and linear acceleration of {imu.source}"
+    cols = header_columns(src)
+    has_imu = all(c in cols for c in csvio.IMU_COLUMNS)
+    has_q = all(c in cols for c in csvio.QUAT_COLUMNS)
+    if not (has_imu or has_q):
+        raise McapError(f"{src}: neither an IMU CSV (t,gx,gy,gz,ax,ay,az) nor an orientation CSV (t,qw,qx,qy,qz)")
+    frame = convention.frame_of(csvio.leading_comments(src))
+    if has_q and not has_imu and frame != "enu":
+        raise McapError(f"{src}: its quaternions are in frame {frame}; MCAP holds REP 103's ENU/FLU: write the file "
+                        f"with --frame enu")
+    reader = csvio.TableReader(src, csvio.IMU_COLUMNS if has_imu else csvio.QUAT_COLUMNS, exact=False,
+                               progress=progress, allow_time_resets=_RESET)
+    est = EstimateStream(arith) if has_imu else None
+    n = 0
+    offset = 0          # us added after a device reset: the new boot follows the last sample
+    last: Optional[int] = None
+    step = 0
+    reset = False
+    try:
+        with McapImuWriter(dst, frame_id, world_frame_id, meta) as w, reader.items() as items:
+            for item in items:
+                if isinstance(item, csvio.Comment):
+                    if item.text.startswith(_RESET):
+                        reset = True
+                    continue
+                c = item.cols
+                t_us = np.rint(c["t"] * 1e6).astype(np.int64)
+                if reset and last is not None:
+                    offset = last + max(step, 1) - int(t_us[0])
+                    est = EstimateStream(arith) if has_imu else None
+                reset = False
+                t_us = t_us + offset
+                if step == 0 and len(t_us) > 1:
+                    step = int(np.median(np.diff(t_us)))
+                if has_imu:
+                    assert est is not None
+                    g = np.column_stack([c["gx"], c["gy"], c["gz"]])
+                    a = np.column_stack([c["ax"], c["ay"], c["az"]])
+                    bad = ~(np.all(np.isfinite(g), axis=1) & np.all(np.isfinite(a), axis=1))
+                    if bad.any():
+                        raise McapError(f"{src}:{item.lineno + int(np.argmax(bad))}: non-finite value")
+                    q = est.run(t_us, g, a)
+                    w.write_block(t_us, q.astype(np.float64) / (65536.0 if arith == "q16" else 1.0), g, a)
+                else:
+                    q = np.column_stack([c[k] for k in csvio.QUAT_COLUMNS[1:]])
+                    ok = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 0)
+                    if not ok.all():
+                        raise McapError(f"{src}:{item.lineno + int(np.argmax(~ok))}: not a finite, non-zero "
+                                        f"quaternion")
+                    w.write_block(t_us, q)
+                last = int(t_us[-1])
+                n += len(t_us)
+            if n == 0:
+                raise McapError(f"{src}: no samples")
+    except csvio.CsvFormatError as exc:
+        raise McapError(str(exc)) from None
+    what = (f"orientation ({arith} filter), angular velocity and linear acceleration" if has_imu else
+            "orientation only (rates and accelerations not provided: covariance[0] = -1)")
+    return n, what
