@@ -81,7 +81,7 @@ def is_mcap(path: PathLike) -> bool:
         return False
 
 
-def _need() -> None:
+def need() -> None:
     try:
         import mcap  # noqa: F401
         import mcap_ros2  # noqa: F401
@@ -103,7 +103,7 @@ class McapImuWriter:
 
     def __init__(self, path: PathLike, frame_id: str = DEFAULT_FRAME_ID, world_frame_id: str = WORLD_FRAME_ID,
                  metadata: Optional[Dict[str, str]] = None) -> None:
-        _need()
+        need()
         from mcap_ros2.writer import Writer
 
         from .csvio import OutputFile
@@ -194,7 +194,7 @@ def _reader(fh: Any) -> Any:
 
 def imu_topics(path: PathLike) -> List[str]:
     """The topics of sensor_msgs/msg/Imu in an MCAP's summary."""
-    _need()
+    need()
     with open(path, "rb") as fh:
         try:
             summary = _reader(fh).get_summary()
@@ -225,7 +225,7 @@ def read_imu_blocks(path: PathLike, topic: str, block: int = BLOCK
                     ) -> Iterator[Tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]]:
     """(t_us from header.stamp, gyro (n,3) rad/s, accel (n,3) m/s^2) per block of messages, in the file's order,
     streamed; McapError for a message without an accelerometer or a rate, a non-finite value, or a damaged file."""
-    _need()
+    need()
     t: List[int] = []
     g: List[Tuple[float, float, float]] = []
     a: List[Tuple[float, float, float]] = []
@@ -318,14 +318,51 @@ def header_columns(path: PathLike) -> List[str]:
     return []
 
 
+class _ImuJoin:
+    """The rows of an IMU CSV looked up by time (us) for an orientation CSV's blocks, both read forward."""
+
+    def __init__(self, path: PathLike) -> None:
+        from . import csvio
+        self.path = path
+        self.rows = csvio.TableReader(path, csvio.IMU_COLUMNS, exact=False).rows_only()
+        self.t = np.zeros(0, np.int64)
+        self.v = np.zeros((0, 6))
+        self.done = False
+        self.matched = 0
+
+    def at(self, t_us: NDArray[np.int64]) -> Tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """(found, (n, 6) gx..az) for the times t_us (increasing)."""
+        while not self.done and (len(self.t) == 0 or self.t[-1] < t_us[-1]):
+            r = next(self.rows, None)
+            if r is None:
+                self.done = True
+                break
+            c = r.cols
+            self.t = np.concatenate([self.t, np.rint(c["t"] * 1e6).astype(np.int64)])
+            self.v = np.concatenate([self.v, np.column_stack([c[k] for k in ("gx", "gy", "gz", "ax", "ay", "az")])])
+        i = np.minimum(np.searchsorted(self.t, t_us), max(0, len(self.t) - 1))
+        found = (len(self.t) > 0) & (self.t[i] == t_us) if len(self.t) else np.zeros(len(t_us), bool)
+        out = self.v[i] if len(self.t) else np.zeros((len(t_us), 6))
+        cut = int(np.searchsorted(self.t, t_us[-1], side="right"))
+        self.t, self.v = self.t[cut:], self.v[cut:]
+        self.matched += int(np.count_nonzero(found))
+        return found, out
+
+    def close(self) -> None:
+        self.rows.close()  # type: ignore[attr-defined]
+
+
 def convert_to_mcap(src: PathLike, dst: PathLike, arith: str = "q16", frame_id: str = DEFAULT_FRAME_ID,
                     world_frame_id: str = WORLD_FRAME_ID,
-                    progress: Optional[Callable[[int, int], None]] = None) -> Tuple[int, str]:
+                    progress: Optional[Callable[[int, int], None]] = None,
+                    imu_path: Optional[PathLike] = None) -> Tuple[int, str]:
     """An imuq file -> MCAP (McapImuWriter): an orientation CSV (t,qw,qx,qy,qz: a replay output, an `imuq log`
     flight) gives the orientation only; an IMU CSV (t,gx..az) or an `imuq log --raw` file runs the filter (arith)
     and gives orientation, rates and accelerations; a PX4 ULog its IMU likewise. A '# device reset' (the device's
     clock starting again) continues the time one typical interval after the last sample. Returns (samples, what
-    was written)."""
+    was written). imu_path (an IMU CSV or raw log beside an orientation CSV: `imuq log --raw`'s) gives the
+    orientation rows their rates and accelerations, matched by time to the microsecond (a file with a device reset
+    is refused then: its times start again)."""
     from . import convention, csvio, ulog
     from .replay import _RESET, EstimateStream
     meta = {"source": Path(src).name, "imuq_arith": arith, "frames": "REP 103: body FLU, earth ENU"}
@@ -351,6 +388,7 @@ def convert_to_mcap(src: PathLike, dst: PathLike, arith: str = "q16", frame_id: 
     reader = csvio.TableReader(src, csvio.IMU_COLUMNS if has_imu else csvio.QUAT_COLUMNS, exact=False,
                                progress=progress, allow_time_resets=_RESET)
     est = EstimateStream(arith) if has_imu else None
+    join = _ImuJoin(imu_path) if imu_path is not None and not has_imu else None
     n = 0
     offset = 0          # us added after a device reset: the new boot follows the last sample
     last: Optional[int] = None
@@ -361,6 +399,10 @@ def convert_to_mcap(src: PathLike, dst: PathLike, arith: str = "q16", frame_id: 
             for item in items:
                 if isinstance(item, csvio.Comment):
                     if item.text.startswith(_RESET):
+                        if join is not None:
+                            raise McapError(f"{src}:{item.lineno}: a device reset: the device's time starts "
+                                            f"again, so its rows cannot be matched to {imu_path} by time; convert "
+                                            f"the orientation alone")
                         reset = True
                     continue
                 c = item.cols
@@ -387,13 +429,27 @@ def convert_to_mcap(src: PathLike, dst: PathLike, arith: str = "q16", frame_id: 
                     if not ok.all():
                         raise McapError(f"{src}:{item.lineno + int(np.argmax(~ok))}: not a finite, non-zero "
                                         f"quaternion")
-                    w.write_block(t_us, q)
+                    if join is None:
+                        w.write_block(t_us, q)
+                    else:
+                        found, v = join.at(t_us)
+                        for k in range(len(t_us)):
+                            w.write(int(t_us[k]) * 1000, q[k].tolist(), v[k, :3].tolist() if found[k] else None,
+                                    v[k, 3:].tolist() if found[k] else None)
                 last = int(t_us[-1])
                 n += len(t_us)
             if n == 0:
                 raise McapError(f"{src}: no samples")
     except csvio.CsvFormatError as exc:
         raise McapError(str(exc)) from None
-    what = (f"orientation ({arith} filter), angular velocity and linear acceleration" if has_imu else
-            "orientation only (rates and accelerations not provided: covariance[0] = -1)")
+    finally:
+        if join is not None:
+            join.close()
+    if has_imu:
+        what = f"orientation ({arith} filter), angular velocity and linear acceleration"
+    elif join is not None:
+        what = (f"orientation; angular velocity and linear acceleration from {Path(str(imu_path)).name} for "
+                f"{join.matched} of them (the others: not provided, covariance[0] = -1)")
+    else:
+        what = "orientation only (rates and accelerations not provided: covariance[0] = -1)"
     return n, what

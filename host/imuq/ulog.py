@@ -167,6 +167,11 @@ def read_imu(path: PathLike) -> ImuLog:
     else:
         g, a = _data(ulog, GYRO_TOPIC), _data(ulog, ACCEL_TOPIC)
         if g is None or a is None or len(g["timestamp"]) < 2 or len(a["timestamp"]) < 2:
+            defined = [x for x in (IMU_TOPIC, GYRO_TOPIC, ACCEL_TOPIC) if x in ulog.message_formats]
+            if defined:
+                raise UlogError(f"{path}: no IMU samples: {', '.join(defined)} defined but without data (a log "
+                                f"cut short, or damaged)" + ("; pyulog found the file corrupt"
+                                                             if ulog.file_corruption else ""))
             raise UlogError(f"{path}: no IMU topic: the log has neither {IMU_TOPIC} nor both {GYRO_TOPIC} and "
                             f"{ACCEL_TOPIC} (log them: SDLOG_PROFILE, or logger topics)")
         tg = np.asarray(g.get("timestamp_sample", g["timestamp"]), np.int64)

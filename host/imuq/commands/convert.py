@@ -21,6 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "place when complete.")
     p.add_argument("input", type=Path, help="orientation CSV, IMU CSV, raw log (plain or .csv.gz) or PX4 ULog")
     p.add_argument("-o", "--output", required=True, type=Path, help="MCAP file to write")
+    p.add_argument("--imu", type=Path, default=None, metavar="IMU_CSV",
+                   help="with an orientation CSV: the IMU CSV or raw log of the same samples, for the rates and "
+                        "accelerations (matched by time to the microsecond)")
     p.add_argument("--arith", choices=("q16", "f32"), default="q16", help="filter arithmetic (IMU inputs)")
     p.add_argument("--frame-id", default="imu_link", help="header.frame_id of the Imu messages (default imu_link)")
     p.add_argument("--world-frame-id", default="world", help="the fixed frame of the pose and /tf (default world)")
@@ -30,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import mcapio, progress, ulog
-    check_outputs([args.output], [args.input], args.force)
+    check_outputs([args.output], [args.input, args.imu], args.force)
     if args.input.is_dir():
         raise CliError(f"{args.input} is a directory, not a file to convert")
     for name, v in (("--frame-id", args.frame_id), ("--world-frame-id", args.world_frame_id)):
@@ -39,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with progress.bar(f"convert {args.input.name}") as update:
             n, what = mcapio.convert_to_mcap(args.input, args.output, args.arith, args.frame_id,
-                                             args.world_frame_id, progress=update)
+                                             args.world_frame_id, progress=update, imu_path=args.imu)
     except (mcapio.McapError, ulog.UlogError) as exc:
         raise CliError(str(exc)) from None
     except OutputError as exc:

@@ -26,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_link_args(p)
     p.add_argument("-o", "--output", required=True, type=Path, help="orientation CSV to write")
     p.add_argument("--raw", action="store_true", help="also log raw samples to <output stem>.raw.csv")
+    p.add_argument("--mcap", type=Path, default=None, metavar="FILE",
+                   help="also write the session as ROS 2 / Foxglove MCAP when it ends (imuq convert of the log: "
+                        "sensor_msgs/msg/Imu, with --raw its rates and accelerations too; robotics extra)")
     p.add_argument("--duration", type=positive("--duration"), default=None, metavar="S", help="stop after S seconds")
     p.add_argument("--reconnect", action="store_true", help="reopen the port when the link dies")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -45,6 +48,16 @@ def _summary(sess: Session, flight: FlightLog, t0: float) -> str:
 def run(args: argparse.Namespace) -> int:
     outputs = [args.output] + ([raw_path_for(args.output)] if args.raw else [])
     check_outputs(outputs, [], args.force or args.append)
+    if args.mcap is not None:
+        from .. import mcapio
+        check_outputs(outputs + [args.mcap], [], args.force or args.append)
+        if args.append:
+            raise CliError("--mcap with --append: the MCAP is written from the whole log when the session ends; "
+                           "run imuq convert on the appended log instead")
+        try:
+            mcapio.need()
+        except mcapio.McapError as exc:
+            raise CliError(str(exc)) from None
     flight = FlightLog(args.output, raw=args.raw, append=args.append, frame=args.frame)
     t0 = time.monotonic()
     progress = sys.stderr.isatty() and not args.quiet
@@ -104,4 +117,20 @@ def run(args: argparse.Namespace) -> int:
     raw = f" and {flight.raw_records} raw samples to {flight.raw_path}" if args.raw else ""
     print(f"imuq log: wrote {flight.records} records to {args.output}{raw}", file=sys.stderr)
     print(f"imuq log: {_summary(sess, flight, t0)}", file=sys.stderr)
+    if args.mcap is not None:
+        return _write_mcap(args, flight)
+    return 0
+
+
+def _write_mcap(args: argparse.Namespace, flight: FlightLog) -> int:
+    """--mcap: the finished log (and its raw samples) converted to MCAP; a failure leaves the CSV log as it is."""
+    from .. import mcapio
+    from ._common import write_error
+    try:
+        n, what = mcapio.convert_to_mcap(args.output, args.mcap, imu_path=flight.raw_path if args.raw else None)
+    except mcapio.McapError as exc:
+        raise CliError(f"{exc}; {args.output} is complete, {args.mcap} not written") from None
+    except OutputError as exc:
+        raise write_error(exc) from None
+    print(f"imuq log: wrote {n} samples to {args.mcap}: {what}", file=sys.stderr)
     return 0
