@@ -196,6 +196,14 @@ def imu_topics(path: PathLike) -> List[str]:
     """The topics of sensor_msgs/msg/Imu in an MCAP's summary."""
     need()
     with open(path, "rb") as fh:
+        fh.seek(0, 2)
+        if fh.tell() < 2 * len(MAGIC):
+            raise McapError(f"{path}: too short for an MCAP")
+        fh.seek(-len(MAGIC), 2)
+        if fh.read(len(MAGIC)) != MAGIC:
+            raise McapError(f"{path}: truncated MCAP: it does not end with the format's closing magic (a recording "
+                            f"cut short? the mcap CLI's 'mcap recover' rebuilds what is left)")
+        fh.seek(0)
         try:
             summary = _reader(fh).get_summary()
         except Exception as exc:
