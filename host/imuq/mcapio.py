@@ -238,8 +238,13 @@ def read_imu_blocks(path: PathLike, topic: str, block: int = BLOCK
     g: List[Tuple[float, float, float]] = []
     a: List[Tuple[float, float, float]] = []
     n = 0
+    from mcap.reader import NonSeekingReader
+    from mcap_ros2.decoder import DecoderFactory
     with open(path, "rb") as fh:
-        it = _reader(fh).iter_decoded_messages(topics=[topic], log_time_order=False)
+        # in the file's order, one chunk at a time: mcap's other modes hold the whole bag (the seeking reader's
+        # insertion order queues every chunk's messages before it yields the first; log-time order sorts them all)
+        it = NonSeekingReader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=[topic], log_time_order=False)
         while True:
             try:
                 item = next(it, None)
