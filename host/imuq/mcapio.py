@@ -86,7 +86,7 @@ def need() -> None:
         import mcap  # noqa: F401
         import mcap_ros2  # noqa: F401
     except ImportError:
-        raise McapError(f"ROS 2 MCAP needs mcap and mcap-ros2-support: pip install \"imuq[{EXTRA}]\"") from None
+        raise McapError(f"ROS 2 MCAP needs mcap and mcap-ros2-support: pip install 'imuq[{EXTRA}]'") from None
 
 
 def _stamp(t_ns: int) -> Dict[str, int]:

@@ -52,7 +52,7 @@ def _pyulog() -> Any:
     try:
         import pyulog
     except ImportError:
-        raise UlogError(f"reading a PX4 ULog needs pyulog: pip install \"imuq[{EXTRA}]\" (or pyulog)") from None
+        raise UlogError(f"reading a PX4 ULog needs pyulog: pip install 'imuq[{EXTRA}]'") from None
     return pyulog
 
 

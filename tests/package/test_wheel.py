@@ -2,7 +2,8 @@
 top CMakeLists.txt), installed into a fresh venv outside the tree; and `pip install "git+file://...#subdirectory=host"`
 of a git repository of this tree. In each, `imuq sim` and `imuq replay` run, the replay loads the library the
 package carries and gives the in-tree build's Q16 quaternions bit for bit; `imuq --version` is version.h's; `imuq sbc`
-without the sbc extra says in one line what to install. (pip fetches the dependencies, from its cache after the
+without the sbc extra, and `imuq replay` of a ULog or MCAP without the robotics extra, say in one line what to
+install. (pip fetches the dependencies, from its cache after the
 first run: the same wheels make's .venv has.)"""
 from __future__ import annotations
 
@@ -86,6 +87,15 @@ def _check_installed(bin_dir: Path, recording: Path, tag: str) -> None:
                           timeout=120)
     assert proc.returncode != 0
     assert proc.stderr.strip().count("\n") == 0 and "pip install 'imuq[sbc]'" in proc.stderr, proc.stderr
+    # a PX4 ULog or an MCAP without the robotics extra: one line saying what to install, nothing written
+    (recording / f"f-{tag}.ulg").write_bytes(b"ULog\x01\x12\x35\x01" + bytes(8))
+    (recording / f"b-{tag}.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(8) + b"\x89MCAP0\r\n")
+    for src in (f"f-{tag}.ulg", f"b-{tag}.mcap"):
+        proc = subprocess.run([imuq, "replay", src, "-o", f"x-{tag}.csv"], cwd=recording, env=_env(),
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and proc.stderr.strip().count("\n") == 0, proc.stderr
+        assert "pip install 'imuq[robotics]'" in proc.stderr, proc.stderr
+        assert not (recording / f"x-{tag}.csv").exists()
 
 
 def test_wheel_carries_the_library(wheel: Path) -> None:
