@@ -645,7 +645,8 @@ def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
             i, v = al.points()
             ax.plot(at.at(i), v, lw=1, color="tab:red", label="total, heading-aligned")
             curve(ax, "err_unaligned", "total, unaligned", color="tab:gray", alpha=0.6)
-            ax.set_title(error_title(m), fontsize=9)
+            ax.set_title(error_title(m) if s.truth_label == "truth" else
+                         "difference to the reference: " + error_summary(m), fontsize=9)
             ax.legend(loc="upper right", fontsize=8)
         else:
             ax.set_title("error vs truth: no sample with a finite truth")

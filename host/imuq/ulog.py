@@ -287,9 +287,8 @@ def write_reference_on(est_path: PathLike, ulog_path: PathLike, dst: PathLike, s
     from . import rotation as rot
     frame = convention.frame_of(csvio.leading_comments(est_path))
     ref = read_reference(ulog_path, frame)
-    if turn_deg:
-        up = np.array([0.0, 0.0, -1.0 if frame == "ned" else 1.0])  # the vertical, counter-clockwise from above
-        ref.q = rot.mul(rot.from_axis_angle(up, np.radians(turn_deg)), ref.q)
+    if turn_deg:  # about the frame's own z, the axis heading_difference measures about (down in NED)
+        ref.q = rot.mul(rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.radians(turn_deg)), ref.q)
     rows = missing = 0
     heading: List[NDArray[np.float32]] = []
     reader = csvio.TableReader(est_path, csvio.QUAT_COLUMNS, exact=False, progress=progress)

@@ -99,6 +99,22 @@ def test_eval_against_the_logs_attitude_is_eval_against_truth(tmp_path: Path) ->
     assert "heading diff RMS" in text.stdout
 
 
+@pytest.mark.parametrize("frame", ["enu", "ned", "nwu"])
+def test_reference_turned_by_the_heading_mean_has_none_left(tmp_path: Path, frame: str) -> None:
+    """What imuq plot does to overlay the curves: the reference turned by the heading difference's circular mean
+    has (almost) no mean left, in every frame convention, and the same spread."""
+    r_sim = drone(3.0)
+    path, _, _ = flight(tmp_path, r_sim)
+    est = tmp_path / "est.csv"
+    assert imuq("replay", str(path), "-o", str(est), "--frame", frame).returncode == 0
+    # the estimate turned 40 deg away in heading, so that there is a mean to remove
+    a = ulog.write_reference_on(est, path, tmp_path / "r1.csv", turn_deg=40.0)
+    b = ulog.write_reference_on(est, path, tmp_path / "r2.csv", turn_deg=40.0 + a.heading_offset_deg)
+    assert abs(a.heading_offset_deg + 40.0) < 2.0
+    assert abs(b.heading_offset_deg) < 1e-3
+    assert abs(a.heading_rms_deg - b.heading_rms_deg) < 1e-3
+
+
 def test_a_known_roll_and_yaw_in_frd_show_in_flu_enu(tmp_path: Path) -> None:
     """PX4 FRD: +1 rad/s about x is right wing down (a positive roll, about x in FLU too); +1 rad/s about z (down)
     turns clockwise seen from above: in ENU the yaw decreases. Gyro integration only, 0.5 s each."""
