@@ -285,7 +285,7 @@ def replay_mcap(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
     """BAG.mcap -> est.csv: the Imu messages of `topic` (or the only Imu topic) through the filter, in blocks; t in
     the output = header.stamp in s. Returns (rows, notes)."""
     from . import convention, csvio
-    from .replay import EstimateStream, _q16_in_frame
+    from .replay import EstimateStream, write_estimates
     topic = choose_topic(src, topic)
     est = EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
     comments = [f"imuq replay: ROS 2 MCAP {Path(src).name}, {IMU_TYPE} on {topic} (REP 103: FLU body axes)",
@@ -307,10 +307,7 @@ def replay_mcap(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                                 f"written")
             last = int(t_us[-1])
             q = est.run(t_us, gyro, accel)
-            if arith == "q16":
-                out.write_block(t_us, _q16_in_frame(q, frame))
-            else:
-                out.write_block(t_us / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
+            write_estimates(out, t_us, q, arith, frame)
             n += len(t_us)
     return n, [f"IMU from {topic}: {n} messages"]
 

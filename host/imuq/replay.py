@@ -162,16 +162,21 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                 t_us = np.rint(c["t"] * 1e6).astype(np.int64)
                 _check_us(src, item.lineno, t_us, est.last_t_us)
                 q = est.run(t_us, gyro, accel)
-                if arith == "q16":
-                    out.write_block(t_us, _q16_in_frame(q, frame))
-                else:
-                    out.write_block(t_us / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
+                write_estimates(out, t_us, q, arith, frame)
                 n += len(t_us)
             if n == 0:
                 raise ReplayError(f"{src}: no samples")
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
     return n
+
+
+def write_estimates(out: csvio.CsvWriter, t_us: np.ndarray, q: np.ndarray, arith: str, frame: str) -> None:
+    """A block of EstimateStream's quaternions (Q16 int32 or float32, ENU) into the output in `frame`."""
+    if arith == "q16":
+        out.write_block(t_us, _q16_in_frame(q, frame))
+    else:
+        out.write_block(t_us / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
 
 
 def _q16_in_frame(q: np.ndarray, frame: str) -> np.ndarray:

@@ -338,7 +338,7 @@ def replay_imu(imu: ImuLog, dst: PathLike, arith: str, mode: str, gyro_range_dps
     """IMU samples in the library's FLU -> the usual orientation CSV (replay.replay_file's output), written to a
     temporary file renamed into place when complete. Returns the rows written."""
     from . import convention, csvio
-    from .replay import EstimateStream, _q16_in_frame
+    from .replay import EstimateStream, write_estimates
     est = EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
     comments = head + [f"imuq replay: arith={arith} mode={mode} gyro_range={gyro_range_dps}dps "
                        f"accel_range={accel_range_g}g" + (" quantized" if quantize and arith == "q16" else ""),
@@ -348,10 +348,7 @@ def replay_imu(imu: ImuLog, dst: PathLike, arith: str, mode: str, gyro_range_dps
         for i in range(0, n, BLOCK):
             t = imu.t_us[i:i + BLOCK]
             q = est.run(t, imu.gyro[i:i + BLOCK], imu.accel[i:i + BLOCK])
-            if arith == "q16":
-                out.write_block(t, _q16_in_frame(q, frame))
-            else:
-                out.write_block(t / 1e6, convention.convert(q.astype(np.float64), frame, q16=False))
+            write_estimates(out, t, q, arith, frame)
             if progress is not None:
                 progress(min(n, i + BLOCK), n)
     return n

@@ -4,9 +4,6 @@ frames by a known rotation; a valid MCAP (summary, chunk indexes); bad bags in o
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 from typing import Dict, List
 
@@ -15,26 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from clirun import imuq, one_line_error
 from devemu import DeviceEmulator
-from imuq import csvio, mcapio, sim
+from imuq import mcapio
 from imuq import protocol as P
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def imuq(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "host"))
-    return subprocess.run([sys.executable, "-m", "imuq.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, env=env)
-
-
-def one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
-    assert r.returncode == status, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, r.stderr
-    return lines[0]
-
 
 def csv_rows(path: Path) -> np.ndarray:
     return np.array([[float(x) for x in ln.split(",")] for ln in path.read_text().splitlines()

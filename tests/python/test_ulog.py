@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
-import sys
 from pathlib import Path
 from typing import Tuple
 
@@ -14,6 +12,7 @@ import numpy as np
 import pytest
 
 import ulogfile
+from clirun import imuq, one_line_error
 from imuq import csvio, sim, ulog
 from imuq import rotation as rot
 from imuq._native.convention import to_convention_f32
@@ -22,20 +21,6 @@ ROOT = Path(__file__).resolve().parents[2]
 # shared/ beside the clone, as CI lays it out ($IMUQ_SHARED: another place of that folder)
 SHARED = Path(os.environ.get("IMUQ_SHARED", ROOT.parent / "shared")) / "data" / "px4-ulog"
 SAMPLE = SHARED / "sample.ulg"
-
-
-def imuq(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "host"))
-    return subprocess.run([sys.executable, "-m", "imuq.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, env=env)
-
-
-def one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
-    assert r.returncode == status, (r.returncode, r.stdout, r.stderr)
-    assert "Traceback" not in r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, r.stderr
-    return lines[0]
 
 
 def drone(seconds: float = 6.0, rate: int = 250) -> sim.SimResult:
