@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 PathLike = Union[str, Path]
 MAGIC = b"ULog\x01\x12\x35"
 EXTRA = "robotics"
+MIN_RATE_HZ = 20.0   # an IMU logged slower than this (a 1 Hz status topic) is refused
 GAP_FACTOR = 2.5     # an interval longer than this many typical intervals is a gap (reported)
 REF_GAP_S = 0.5      # the reference is not interpolated across a gap longer than this: those samples are not scored
 IMU_TOPIC = "sensor_combined"
@@ -197,6 +198,9 @@ def read_imu(path: PathLike) -> ImuLog:
     imu = ImuLog(source, t, frd_to_flu(gyro), frd_to_flu(accel), notes)
     n_gaps, gap_s, longest = _gaps(t)
     rate = 1e6 / imu.period_us
+    if rate < MIN_RATE_HZ:
+        raise UlogError(f"{path}: {source} is logged at {rate:.1f} Hz (median interval): too slow to follow an "
+                        f"attitude (at least {MIN_RATE_HZ:g} Hz; PX4 logs the IMU at full rate in sensor_combined)")
     notes.insert(0, f"IMU from {source}: {len(t)} samples at {rate:.1f} Hz (median interval), "
                     f"{(t[-1] - t[0]) / 1e6:.1f} s, FRD -> FLU")
     if n_gaps:

@@ -183,6 +183,10 @@ def bad_cases(tmp_path: Path) -> dict:
     t[50] = t[48]
     ulogfile.write_flight(back, t, np.zeros((100, 3), np.float32), np.tile([0, 0, -9.8], (100, 1)).astype(np.float32))
     cases["backwards"] = back
+    slow = tmp_path / "slow.ulg"  # the IMU at 1 Hz, as PX4 logs sensor_gyro by default
+    t = np.arange(30, dtype=np.int64) * 1_000_000
+    ulogfile.write_flight(slow, t, np.zeros((30, 3), np.float32), np.tile([0, 0, -9.8], (30, 1)).astype(np.float32))
+    cases["slow"] = slow
     return cases
 
 
@@ -190,7 +194,7 @@ def test_bad_ulogs_give_one_line_and_no_output(tmp_path: Path) -> None:
     cases = bad_cases(tmp_path)
     expect = {"truncated": "no IMU samples: sensor_combined defined but without data (a log cut short, or damaged)",
               "corrupt": "not a readable ULog", "no_imu": "no IMU topic: the log has neither "
-              "sensor_combined nor both sensor_gyro and sensor_accel", "backwards": "sensor_combined sample 51: "
+              "sensor_combined nor both sensor_gyro and sensor_accel", "slow": "sensor_combined is logged at 1.0 Hz (median interval): too slow", "backwards": "sensor_combined sample 51: "
               "timestamp 192000 us goes back from the previous one (196000 us)"}
     for name, path in cases.items():
         out = tmp_path / f"{name}.csv"
