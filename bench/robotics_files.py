@@ -146,7 +146,8 @@ def main() -> int:
             if r.returncode != 0:
                 print(f"bench-files: {name} failed: {r.stderr.strip()}", file=sys.stderr)
                 return 1
-            samples = sum(1 for _ in open(est_b if "mcap" in name else est_u)) - 1
+            with open(est_b if "mcap" in name else est_u) as fh:
+                samples = sum(1 for ln in fh if not ln.startswith("#")) - 1  # the data rows
             rows.append((name, src.stat().st_size / 1e9, samples, s, cpu, rss))
             print(f"bench-files: {name} ({src.stat().st_size / 1e9:.2f} GB): {s:.1f} s ({cpu:.1f} s CPU), peak "
                   f"{rss:.0f} MB", flush=True)

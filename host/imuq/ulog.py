@@ -79,24 +79,43 @@ def _data(ulog: Any, topic: str) -> Optional[Dict[str, NDArray[Any]]]:
     return ds[0].data
 
 
-def _vec(d: Dict[str, NDArray[Any]], name: str) -> NDArray[np.float64]:
-    return np.column_stack([np.asarray(d[f"{name}[{k}]"], np.float64) for k in range(3)])
+def _vec(d: Dict[str, NDArray[Any]], name: str) -> NDArray[np.float32]:
+    """Fields name[0..2] as one (N, 3) array in the log's own float32 (a copy: pyulog's columns can go)."""
+    n = len(d[f"{name}[0]"])
+    out = np.empty((n, 3), np.float32)
+    for k in range(3):
+        out[:, k] = d[f"{name}[{k}]"]
+    return out
 
 
-def frd_to_flu(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Body vectors (N, 3) FRD -> FLU by the library (imuq_body_to_convention_f32, NED: its own inverse)."""
+def _frd_to_flu_matrix() -> NDArray[np.float64]:
+    """The library's FRD -> FLU (imuq_body_to_convention_f32 with NED, its own inverse) as a 3x3 matrix: it is a
+    signed permutation, so its images of the unit axes give it exactly for any value."""
     from ._native.convention import fn
     from ._native.quat import Vec3F32
     f = fn("imuq_body_to_convention_f32")
-    # the conversion is a signed permutation, so one call on the unit axes gives it exactly for any value
     cols = []
     for axis in range(3):
         e = [0.0, 0.0, 0.0]
         e[axis] = 1.0
         r = f(Vec3F32(*e), 1)
         cols.append((r.x, r.y, r.z))
-    m = np.array(cols, np.float64).T  # column k: the image of unit axis k
-    return np.asarray(v, np.float64) @ m.T
+    return np.array(cols, np.float64).T  # column k: the image of unit axis k
+
+
+def frd_to_flu(v: NDArray[Any], inplace: bool = False) -> NDArray[Any]:
+    """Body vectors (N, 3) FRD -> FLU by the library's conversion, in v's float dtype; inplace: into v itself
+    when the conversion is diagonal (the signs of y and z: it is), without a copy."""
+    m = _frd_to_flu_matrix()
+    v = np.asarray(v)
+    if not np.issubdtype(v.dtype, np.floating):
+        v, inplace = v.astype(np.float64), True
+    if np.array_equal(m, np.diag(np.diag(m))):
+        if not (inplace and v.flags.writeable):
+            v = v.copy()
+        v *= np.diag(m).astype(v.dtype)
+        return v
+    return (v @ m.T).astype(v.dtype)
 
 
 def ned_frd_to_enu_flu(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -111,8 +130,8 @@ class ImuLog:
     """The IMU of a ULog in the library's body frame (FLU), with what the log says about it."""
     source: str                          # which topic(s) it came from
     t_us: NDArray[np.int64]              # the log's timestamps (us since boot), strictly increasing
-    gyro: NDArray[np.float64]            # (N, 3) rad/s FLU
-    accel: NDArray[np.float64]           # (N, 3) m/s^2 FLU
+    gyro: NDArray[np.float32]            # (N, 3) rad/s FLU, the log's float32
+    accel: NDArray[np.float32]           # (N, 3) m/s^2 FLU
     notes: List[str] = field(default_factory=list)
 
     @property
@@ -152,6 +171,8 @@ def read_imu(path: PathLike) -> ImuLog:
     naming what is missing or wrong."""
     ulog = open_ulog(path, [IMU_TOPIC, GYRO_TOPIC, ACCEL_TOPIC])
     notes: List[str] = []
+    dropouts = [d.duration for d in ulog.dropouts]
+    rate_param = ulog.initial_parameters.get("IMU_INTEG_RATE")
     sc = _data(ulog, IMU_TOPIC)
     if sc is not None and "gyro_rad[0]" in sc and "accelerometer_m_s2[0]" in sc:
         t = np.asarray(sc["timestamp"], np.int64)
@@ -185,17 +206,19 @@ def read_imu(path: PathLike) -> ImuLog:
         if not keep.any():
             raise UlogError(f"{path}: {ACCEL_TOPIC} starts after the last {GYRO_TOPIC} sample")
         t = tg[keep]
-        gyro = np.column_stack([np.asarray(g[c], np.float64) for c in "xyz"])[keep]
-        accel = np.column_stack([np.asarray(a[c], np.float64) for c in "xyz"])[j[keep]]
+        gyro = np.column_stack([np.asarray(g[c], np.float32) for c in "xyz"])[keep]
+        accel = np.column_stack([np.asarray(a[c], np.float32) for c in "xyz"])[j[keep]]
         source = f"{GYRO_TOPIC} + {ACCEL_TOPIC}"
         if np.count_nonzero(~keep):
             notes.append(f"{int(np.count_nonzero(~keep))} {GYRO_TOPIC} samples before the first {ACCEL_TOPIC} "
                          f"sample are not used")
+    del ulog, sc  # pyulog's columns (what is needed is copied out) can go
+    g = a = None
     if len(t) < 2:
         raise UlogError(f"{path}: {source} holds {len(t)} sample(s): nothing to replay")
     _check_time(path, source, t)
     _check_finite(path, source, gyro, accel)
-    imu = ImuLog(source, t, frd_to_flu(gyro), frd_to_flu(accel), notes)
+    imu = ImuLog(source, t, frd_to_flu(gyro, inplace=True), frd_to_flu(accel, inplace=True), notes)
     n_gaps, gap_s, longest = _gaps(t)
     rate = 1e6 / imu.period_us
     if rate < MIN_RATE_HZ:
@@ -206,10 +229,8 @@ def read_imu(path: PathLike) -> ImuLog:
     if n_gaps:
         notes.append(f"{n_gaps} gaps in the IMU's time ({gap_s:.3f} s in all, longest {longest:.3f} s): replayed "
                      f"as they are (the filter integrates over the longer interval)")
-    if ulog.dropouts:
-        notes.append(f"the logger reported {len(ulog.dropouts)} dropouts "
-                     f"({sum(d.duration for d in ulog.dropouts) / 1e3:.3f} s in all)")
-    rate_param = ulog.initial_parameters.get("IMU_INTEG_RATE")
+    if dropouts:
+        notes.append(f"the logger reported {len(dropouts)} dropouts ({sum(dropouts) / 1e3:.3f} s in all)")
     if rate_param:
         notes.append(f"IMU_INTEG_RATE = {rate_param} Hz")
     return imu
