@@ -10,6 +10,8 @@ from typing import Tuple
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ulogfile
 from clirun import imuq, one_line_error
@@ -262,3 +264,26 @@ def test_real_sitl_log_with_per_topic_timestamps(tmp_path: Path) -> None:
     assert "7783 samples" in r.stderr and "IMU_INTEG_RATE = 250 Hz" in r.stderr
     m = json.loads(imuq("eval", str(est), str(events), "--json").stdout)
     assert m["inclination_rms_deg"] < 1.0 and math.isfinite(m["heading_diff_rms_deg"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-3.1, 3.1), st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(
+    lambda v: sum(x * x for x in v) > 0.01))
+def test_heading_difference_is_the_turn_about_the_vertical(theta: float, q: list) -> None:
+    """q_est = turn(theta about the earth's z) q_ref: the heading difference is theta, whatever q_ref's tilt."""
+    ref = rot.normalize(np.array([q]))
+    est = rot.mul(rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), theta), ref)
+    assert abs(float(ulog.heading_difference(est, ref)[0]) - theta) < 1e-9
+
+
+def test_reference_is_not_interpolated_outside_it_or_across_a_gap() -> None:
+    t = np.array([0, 10_000, 20_000, 1_020_000, 1_030_000], np.int64)  # a 1 s gap after 20 ms
+    q = rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.linspace(0, 0.4, 5))
+    ref = ulog.Reference(t, q, "timestamp_sample")
+    at = ulog.reference_at(ref, np.array([-1, 0, 5_000, 20_000, 500_000, 1_025_000, 1_030_000, 1_030_001]))
+    ok = np.isfinite(at[:, 0])
+    assert ok.tolist() == [False, True, True, True, False, True, True, False]
+    np.testing.assert_allclose(at[1], q[0], atol=1e-12)
+    np.testing.assert_allclose(at[3], q[2], atol=1e-12)
+    mid = rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.05)  # halfway between the first two
+    np.testing.assert_allclose(at[2], mid, atol=1e-4)
