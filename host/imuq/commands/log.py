@@ -27,8 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", required=True, type=Path, help="orientation CSV to write")
     p.add_argument("--raw", action="store_true", help="also log raw samples to <output stem>.raw.csv")
     p.add_argument("--mcap", type=Path, default=None, metavar="FILE",
-                   help="also write the session as ROS 2 / Foxglove MCAP when it ends (imuq convert of the log: "
-                        "sensor_msgs/msg/Imu, with --raw its rates and accelerations too; robotics extra)")
+                   help="also write the session as ROS 2 / Foxglove MCAP when it ends (--duration or Ctrl-C; after "
+                        "a lost link run imuq convert on the log): imuq convert of the log, sensor_msgs/msg/Imu, "
+                        "with --raw its rates and accelerations too; robotics extra")
     p.add_argument("--duration", type=positive("--duration"), default=None, metavar="S", help="stop after S seconds")
     p.add_argument("--reconnect", action="store_true", help="reopen the port when the link dies")
     p.add_argument("--quiet", action="store_true", help="no progress line")
