@@ -161,7 +161,8 @@ def main() -> int:
     for name, pts in by.items():
         if len(pts) >= 2:
             (g0, r0), (g1, r1) = pts[0], pts[-1]
-            lines.append(f"- {name}: {(r1 - r0) / (g1 - g0):.0f} MB of peak memory per GB of file "
+            slope = (r1 - r0) / (g1 - g0)
+            lines.append(f"- {name}: {0.0 if abs(slope) < 0.5 else slope:.0f} MB of peak memory per GB of file "
                          f"({r0:.0f} MB at {g0:.2f} GB, {r1:.0f} MB at {g1:.2f} GB)")
     table = "\n".join(lines)
     print("\n" + table)
