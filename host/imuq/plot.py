@@ -426,6 +426,12 @@ class FlightSeries:
                 raw[ok] = np.degrees(a_raw)
             self.curves["err_incl"].add(incl)
             self.curves["err_unaligned"].add(raw)
+            if self.truth_label != "truth":  # a reference (a ULog's, turned to the estimate's mean heading)
+                from .ulog import heading_difference
+                head = np.full(n, np.nan)
+                if ok.any():
+                    head[ok] = np.degrees(heading_difference(q[ok], truth_q[ok]))
+                self.curves.setdefault("err_heading", Envelope()).add(head)
 
     def _add_truth_angles(self, truth_q: np.ndarray) -> None:
         """The truth's (or reference's) roll/pitch/yaw, drawn over the estimate's: NaN where it has none; roll and
@@ -645,6 +651,8 @@ def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
             i, v = al.points()
             ax.plot(at.at(i), v, lw=1, color="tab:red", label="total, heading-aligned")
             curve(ax, "err_unaligned", "total, unaligned", color="tab:gray", alpha=0.6)
+            if "err_heading" in s.curves:
+                curve(ax, "err_heading", "heading (signed)", color="tab:green", alpha=0.8)
             ax.set_title(error_title(m) if s.truth_label == "truth" else
                          "difference to the reference: " + error_summary(m), fontsize=9)
             ax.legend(loc="upper right", fontsize=8)

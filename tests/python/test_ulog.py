@@ -287,3 +287,22 @@ def test_reference_is_not_interpolated_outside_it_or_across_a_gap() -> None:
     np.testing.assert_allclose(at[3], q[2], atol=1e-12)
     mid = rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.05)  # halfway between the first two
     np.testing.assert_allclose(at[2], mid, atol=1e-4)
+
+
+def test_plot_against_a_ulog_draws_the_heading_difference(tmp_path: Path) -> None:
+    """The reference's curves (roll/pitch/yaw) and the signed heading difference are in the plot's series, the
+    latter equal to heading_difference of the two files row for row (no bucket merging at this length)."""
+    from imuq.plot import series_from_file
+    r_sim = drone(2.0)
+    path, _, _ = flight(tmp_path, r_sim)
+    est, ref_csv = tmp_path / "est.csv", tmp_path / "ref.csv"
+    assert imuq("replay", str(path), "-o", str(est)).returncode == 0
+    ulog.write_reference_on(est, path, ref_csv)
+    s = series_from_file(est, ref_csv, truth_label="PX4 EKF2")
+    assert {"truth_roll", "truth_pitch", "truth_yaw", "err_heading"} <= set(s.curves)
+    e, r = csvio.read_quat_csv(est), csvio.read_quat_csv(ref_csv)
+    ok = np.isfinite(r.q[:, 0])
+    want = np.degrees(ulog.heading_difference(e.q[ok], r.q[ok]))
+    _, got = s.curves["err_heading"].points()
+    np.testing.assert_allclose(got[np.isfinite(got)], want, atol=1e-9)
+    assert "err_heading" not in series_from_file(est, ref_csv).curves  # a truth file: no such curve
