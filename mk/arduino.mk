@@ -16,7 +16,7 @@ $(ARDUINO_STAMP): $(ARDUINO_INPUTS)
 # $(call arduino_sketch,Sketch,board[,suffix,extra ldflags]): build/arduino/sketches/<Sketch>-<board><suffix>/<Sketch>_.elf
 define arduino_sketch
 $(ARDUINO_OUT)/sketches/$(1)-$(2)$(3)/$(1)_.elf: $(ARDUINO_STAMP) arduino/sketch.mk $(DEPS_STAMP)
-	@rm -rf $$(@D)
+	@rm -rf $$(@D) && mkdir -p $$(dir $$(@D))
 	$$(MAKE) -s -C $(ARDUINO_LIB)/examples/$(1) -f $(ROOT)/arduino/sketch.mk BOARD_TAG=$(2) OBJDIR=$$(@D) \
 	  USER_LIB_PATH=$(ARDUINO_OUT) IMUQ_EXTRA_LDFLAGS="$(4)" >$$(@D).log 2>&1 || { tail -30 $$(@D).log >&2; exit 1; }
 endef
