@@ -84,7 +84,8 @@ void hal_irq_restore(uint32_t saved);
 /* Starts the board's watchdog, where the board has one and uses it: from then on the chip resets itself when
  * hal_watchdog_kick has not been called for HAL_WATCHDOG_MS (a main loop that hangs). qemu-m3: the CMSDK APB
  * watchdog of the mps2-an385 (its first expiry raises its interrupt, on NMI; the second resets the system);
- * qemu-m0 (QEMU's nRF51 has no watchdog) and stm32f411 (its IWDG is not set up yet): none, both calls do nothing.
+ * qemu-m0 (QEMU's nRF51 has no watchdog), stm32f411 (its IWDG is not set up yet) and the Arduino boards (the AVR
+ * WDT is left off: a WDT reset loops in the Mega's stock bootloader): none, both calls do nothing.
  * Once started it is not stopped. */
 void hal_watchdog_start(void);
 /* Feeds the watchdog: the next reset is HAL_WATCHDOG_MS from now. */

@@ -181,6 +181,12 @@ uint32_t hal_irq_save(void)
 
 void hal_irq_restore(uint32_t saved) { SREG = (uint8_t)saved; }
 
+/* The watchdog is not armed on the Arduino boards: a reset by the AVR's WDT leaves it running with its shortest
+ * timeout, and the Mega's stock bootloader does not clear it, so it would reset in a loop; both calls do nothing
+ * (as on qemu-m0 and stm32f411, firmware/hal.h). */
+void hal_watchdog_start(void) {}
+void hal_watchdog_kick(void) {}
+
 void hal_reset(void)
 {
     cli();
