@@ -5,11 +5,15 @@
 
 #include "imuq/imuq.h"
 
-/* one twin per image (both do not fit 32 KB of flash): AVR_FILTER_F32 builds the float one */
+/* one twin per image (both do not fit 32 KB of flash): AVR_FILTER_F32 builds the float one; and one filter state
+ * for both of its entries (two states, 1.4 KB, beside the stack do not fit the ATmega328P's 2 KB of RAM: the
+ * stack grew into the second): each entry's first sample starts it afresh, as the runner's host filters start */
 #ifndef AVR_FILTER_F32
-static imuq_ahrs_q16_t fq, fqs;
+static imuq_ahrs_q16_t fq;
+#define fqs fq
 #else
-static imuq_ahrs_f32_t ff, fs;
+static imuq_ahrs_f32_t ff;
+#define fs ff
 #endif
 
 #ifndef AVR_FILTER_F32
@@ -37,6 +41,7 @@ static void put_f32(imuq_quat_f32_t q)
 
 int main(void)
 {
+    int32_t entry = MB_F_INIT; /* the entry of the last sample */
     mb_announce();
     for (;;) {
         int16_t c[6];
@@ -47,6 +52,14 @@ int main(void)
         mb_ring(MB_RING_NEXT);
         cmd = mb[MB_CMD];
         if (cmd == MB_STOP) break;
+        if (cmd != MB_F_INIT && cmd != MB_F_NOP && cmd != entry) { /* a new entry: a fresh filter */
+#ifndef AVR_FILTER_F32
+            imuq_ahrs_init_q16(&fq, NULL);
+#else
+            imuq_ahrs_init_f32(&ff, NULL);
+#endif
+            entry = cmd;
+        }
         for (i = 0; i < 6u; i++) c[i] = (int16_t)mb[MB_F_RAW + i];
         r = imuq_raw_from_counts(c);
         dt = (uint32_t)mb[MB_F_DT];
