@@ -171,6 +171,12 @@ def _open_once(name: str) -> io.BufferedReader:
     return os.fdopen(fd, "rb")
 
 
+def open_once(path: Union[str, "os.PathLike[str]"]) -> io.BufferedReader:
+    """An input opened for reading in binary; a pipe or FIFO read once into its copy (above), so that a look at its
+    first bytes (a format's magic) does not consume them."""
+    return _open_once(os.fspath(path))
+
+
 class TableReader:
     """Chunked reader of one CSV file: iterate it for Comment and Rows items, in file order.
 
@@ -507,13 +513,14 @@ class TableReader:
 
 # The one number rule of every file the host reads: ASCII decimal (sign, digits, point, exponent) or nan/inf
 # words (the time column must be finite), as pyarrow's parser takes them; no '1_000', no other scripts' digits, no
-# hex (Python's float()/int() take all three). Times are within MAX_TIME_S of 0 (31 years: microseconds stay exact
-# in a float64), microsecond columns within MAX_TIME_US.
+# hex (Python's float()/int() take all three). Times are within MAX_TIME_S of 0 (285 years, so Unix-epoch times
+# such as a PX4 SITL log's pass; microseconds stay exact in a float64 below 2^53 us), microsecond columns within
+# MAX_TIME_US.
 _FLOAT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
                     re.IGNORECASE | re.ASCII)
 _INT = re.compile(r"[+-]?[0-9]+", re.ASCII)
-MAX_TIME_S = 1e9
-MAX_TIME_US = 10 ** 15
+MAX_TIME_S = 9e9
+MAX_TIME_US = 9 * 10 ** 15
 
 
 def parse_float(text: str) -> float:

@@ -73,9 +73,10 @@ class McapError(ValueError):
 
 
 def is_mcap(path: PathLike) -> bool:
-    """True when the file starts with the MCAP magic bytes (whatever its name)."""
+    """True when the file starts with the MCAP magic bytes (whatever its name); a pipe is read once (csvio)."""
+    from . import csvio
     try:
-        with open(path, "rb") as fh:
+        with csvio.open_once(path) as fh:
             return fh.read(len(MAGIC)) == MAGIC
     except OSError:
         return False
