@@ -4,6 +4,14 @@
 
 #include "imuq/ahrs.h"
 
+/* A phase of either twin, out of line (GCC): each reads as the update's step in a profile, costs one call, and
+ * has its own stack frame, so the update's stack is the deepest phase's, not their sum. */
+#if defined(__GNUC__)
+#define PHASE static __attribute__((noinline))
+#else
+#define PHASE static
+#endif
+
 /* Flags that persist from sample to sample; the others describe one sample. */
 #define IMUQ_AHRS_STATE_FLAGS (IMUQ_AHRS_FLAG_INITIALISED | IMUQ_AHRS_FLAG_STARTUP | IMUQ_AHRS_FLAG_RECOVERING | \
                                IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_CALIBRATING | IMUQ_AHRS_FLAG_BIAS_LIMIT)

@@ -5,13 +5,6 @@
 #include "fixed.h"
 #include <math.h>
 
-/* the deferred steps and the per-sample part each in a frame of its own (the update's stack is the deepest one
- * of them, not their sum) */
-#if defined(__GNUC__)
-#define STEP static __attribute__((noinline))
-#else
-#define STEP static
-#endif
 #define SQRT2F 1.41421356f
 #define DEG2RAD 0.0174532925f
 #define K_MAX 0.5f           /* largest inclination low-pass factor (stability of the state-variable filter) */
@@ -185,7 +178,7 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float rg[9], const float 
  * mean squares the squared deviation of the block's mean from them (motion of frequencies above the block rate
  * averages out: a vibrating, still device is at rest); a block is still when every sample had a usable
  * accelerometer, nothing saturated and both mean squares are below their thresholds. */
-STEP uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
+PHASE uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na;
     float k = clampf((float)t * f->k_rf, 0.0f, 1.0f), inv = 1.0f / (float)n;
@@ -247,7 +240,7 @@ static void up_f32(imuq_quat_f32_t q, float z[3])
 }
 
 /* the inclination's first step: the linear-acceleration level and the low-pass of the block's mean */
-STEP void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
+PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     uint32_t t = f->core.pend_sub_time, na = f->core.pend_na, avg = imuq_ahrs_core_average(&f->core);
     float w = (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) ? f->w_rest : f->w_mot;
@@ -281,7 +274,7 @@ static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
 }
 
 /* the inclination's second step: the correction from the low-pass's direction */
-STEP void incl_turn(imuq_ahrs_f32_t *f)
+PHASE void incl_turn(imuq_ahrs_f32_t *f)
 {
     float *phi = f->core.incl_last ? f->phi_p : f->phi;
     float r = f->rinv, n[3], z[3], d[3], c[3], dot;
@@ -321,7 +314,7 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
 /* One scalar Kalman measurement z - h.x = e with variance wv, in four steps as ahrs_q16.c: kalman_begin for the
  * bias block, then the scale block (their parts of P h and s = h P h + wv into the step's scratch), kalman_apply
  * for either block. */
-STEP void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
+PHASE void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
 {
     float s = blk ? f->sc_s : wv;
     int i, j, i0 = 3 * blk;
@@ -333,7 +326,7 @@ STEP void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, 
     f->sc_e = e;
     f->sc_s = s;
 }
-STEP void kalman_apply(imuq_ahrs_f32_t *f, int blk)
+PHASE void kalman_apply(imuq_ahrs_f32_t *f, int blk)
 {
     const float *ph = f->sc;
     float k, s = f->sc_s;
@@ -357,7 +350,7 @@ static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | 
 
 /* regressor row i in two halves, as ahrs_q16.c: part 0 the bias entries (kept in the step's scratch), part 1 the
  * scale entries and the rest of the product with the estimate */
-STEP void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
+PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 {
     float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
     float w = est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot;
@@ -382,7 +375,7 @@ STEP void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 }
 
 /* q_acc renormalised, 1/|y| refreshed, the process noise of the block's length added */
-STEP void est_prepare(imuq_ahrs_f32_t *f)
+PHASE void est_prepare(imuq_ahrs_f32_t *f)
 {
     float t = (float)f->core.pend_est_time * 1e-6f;
     int i;
@@ -396,7 +389,7 @@ STEP void est_prepare(imuq_ahrs_f32_t *f)
 }
 
 /* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed gyro's axis i (i < 3), in motion row i */
-STEP void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
+PHASE void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
 {
     float inv = 1e6f / (float)f->core.pend_est_time, h[6], ra[9];
     int j;
@@ -415,7 +408,7 @@ STEP void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
 }
 
 /* the estimates clamped; returns 1 when a bias component is held at its limit (BIAS_LIMIT) */
-STEP int est_finish(imuq_ahrs_f32_t *f)
+PHASE int est_finish(imuq_ahrs_f32_t *f)
 {
     int i;
     if (est_learns(f->core.pend_est_fl)) {
@@ -432,7 +425,7 @@ STEP int est_finish(imuq_ahrs_f32_t *f)
  * tau = sqrt(T_m sigma_L / sigma_h), i.e. w = sqrt2 / tau = w_l (x / sigma_b0^2)^(1/4) with x = sigma_h^2 / ms_l
  * (at most 2^32), between w_acc and w_rest (no level yet: w_rest); sigma_h^2 the mean variance of the bias's two
  * horizontal (earth) components (the vertical one does not tilt). */
-STEP void adapt_tilt(imuq_ahrs_f32_t *f)
+PHASE void adapt_tilt(imuq_ahrs_f32_t *f)
 {
     imuq_quat_f32_t q = imuq_quat_mul_f32(f->acc, f->gyr.q);
     float z[3], tr = 0.0f, zpz = 0.0f;
@@ -448,7 +441,7 @@ STEP void adapt_tilt(imuq_ahrs_f32_t *f)
 }
 
 /* ... and the time constant from it */
-STEP void adapt_rate(imuq_ahrs_f32_t *f)
+PHASE void adapt_rate(imuq_ahrs_f32_t *f)
 {
     float sh2 = f->sc_s, w = f->w_rest;
     if (f->ms_l > 0.0f) {
@@ -461,7 +454,7 @@ STEP void adapt_rate(imuq_ahrs_f32_t *f)
 
 /* One deferred step of the latched blocks (at most one per update): the inclination step when due, else the
  * estimator's next step. Returns the flags (BIAS_LIMIT updated at the estimator's finish). */
-STEP uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
+PHASE uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
 {
     int st, i;
     if (f->core.incl_pend) {
@@ -487,7 +480,7 @@ STEP uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
 
 /* A block's end: what is still due of the latched blocks first (only at low sample rates), the rest step, then
  * the block's sums latched for its deferred steps. */
-STEP uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
+PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
 {
     uint32_t bfl = fl | f->core.sub_flags;
     int i;
@@ -511,7 +504,7 @@ STEP uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
  * step of the latched blocks' work per update otherwise. g rad/s (finite, clipped), a in g (accel_ok: usable). */
 /* The per-sample part (its arrays in its own frame, off the deferred steps' stack), as ahrs_q16.c: returns the
  * flags and in *end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
-STEP uint32_t phase_sample(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
+PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
                            uint32_t dt_us, uint32_t fl, int *end)
 {
     float rg[9], u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
@@ -559,7 +552,7 @@ static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], i
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
  * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 1 (saturated) | 2 (accelerometer
  * usable) | 4 (gyro not finite: the sample is ignored) */
-STEP int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, float g[3], float a[3])
+PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, float g[3], float a[3])
 {
     float fs = f->gyro_fs;
     int sat = 0, accel_ok, i;
@@ -588,7 +581,7 @@ uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec
 }
 
 /* counts -> rad/s and g (in its own frame); returns 1 (saturated gyro) | 2 (usable accelerometer) */
-STEP int raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, float g[3], float a[3])
+PHASE int raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, float g[3], float a[3])
 {
     imuq_gyro_range_t gr = (imuq_gyro_range_t)f->core.gyro_range;
     float lsb = 1.0f / (float)imuq_accel_lsb_per_g((imuq_accel_range_t)f->core.accel_range); /* a power of 2 */

@@ -27,8 +27,7 @@
 #define U10_MAX 32767                    /* regressor rate clamp: 32 rad/s in Q10 */
 #define SMALL_TURN (INT32_C(1) << 20)           /* per-sample turn below 2^-10 rad (Q30): the 16-bit products */
 
-/* Out of line on Cortex-M0 (flash), inlined elsewhere; the phases out of line everywhere (they read as the
- * update's steps in a profile and cost one call each). */
+/* Out of line on Cortex-M0 (flash), inlined elsewhere; the phases out of line everywhere (PHASE, ahrs_core.h). */
 #if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
 #define HOT static __attribute__((noinline))
 #else
@@ -40,11 +39,6 @@
 #define BLOCK static __attribute__((noinline))
 #else
 #define BLOCK static
-#endif
-#if defined(__GNUC__)
-#define PHASE static __attribute__((noinline))
-#else
-#define PHASE static
 #endif
 
 /* The covariance is block diagonal (bias, scale: the cross-covariance is not kept): p[PIDX[i][j]] for i, j in one
@@ -260,6 +254,9 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->ss30 = ratio(s.scale_sigma_init_ppm, 30, 1000000u);
     f->inv_sb = ratio(1u, 40, (uint32_t)f->sb25); /* 2^40 / sb25: rate25 -> normalised Q20 */
     /* sqrt2 sqrt(sigma_b0 / 1 s) 2^40 / 10^6 = sqrt(sb25 2^56) / 10^6 (sb25 < 2^23), rounded */
+#if IMUQ_AHRS_MOTION_TIME_US != 1000000u
+#error "w_l40 is written for IMUQ_AHRS_MOTION_TIME_US = 1 s (the float twin reads the constant)"
+#endif
     f->w_l40 = (uint32_t)((fx_isqrt64_round((uint64_t)(uint32_t)f->sb25 << 40) * 256u + 500000u) / 1000000u);
     f->rho20 = ratio(fx_umul64((uint32_t)f->ss30, 0x100000u), 0, fx_umul64((uint32_t)f->sb25, 32u)); /* ss/sb, s/rad */
     /* normalised variances: (sigma / sigma_init)^2; process noise per second (walk^2 / 100 s) */
