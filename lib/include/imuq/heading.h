@@ -1,0 +1,72 @@
+/* Heading from a magnetometer beside the 6-axis filter: settings (integer units), flags, method (the file's
+ * documentation block follows). */
+#ifndef IMUQ_HEADING_H
+#define IMUQ_HEADING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** @file
+ * The 9-axis attitude is the 6-axis filter's (imuq/ahrs.h), turned about earth "up" by a heading offset delta
+ * learnt from the magnetometer (heading_q16.h integer path, heading_f32.h float path; the same phases in both):
+ * - each magnetometer sample is rotated into the 6-axis filter's earth frame (whose heading drifts by the gyro's
+ *   vertical bias only); its horizontal part gives the disagreement with delta, and delta follows it with the
+ *   time constant tau_mag_us: only heading is corrected, never inclination;
+ * - disturbance: the field's norm and dip (low-passed over current_tau_us) are compared with a reference learnt
+ *   online (over ref_tau_us, while undisturbed); a sample off by more than norm_tol_pct of the norm or dip_tol_mdeg
+ *   of dip is rejected (IMUQ_HEADING_FLAG_DISTURBED) and delta is held: the heading is the gyro's meanwhile;
+ * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm and dip stay constant while
+ *   the body turns for new_field_us (the first field, for new_field_first_us);
+ * - hard iron that moves with the body (a magnet or a motor's field on the board) is tracked online (see the
+ *   state's documentation) when hard_iron_tau_us is not 0;
+ * - unusable samples (all zero, a component at or beyond IMUQ_HEADING_MAG_MAX_UT, non-finite) are skipped and
+ *   flagged; without any magnetometer sample the attitude is the 6-axis filter's, bit for bit.
+ * The magnetometer arrives at its own rate (dt_us since the previous magnetometer sample). Method and
+ * measurements: docs/FILTER.md. */
+
+/* Flags (return of update and imuq_heading_get_flags_*): "sample" flags describe the last update only. */
+#define IMUQ_HEADING_FLAG_VALID      0x0001u /**< state: delta set from an accepted field (heading is magnetic) */
+#define IMUQ_HEADING_FLAG_DISTURBED  0x0002u /**< state: the field differs from its reference: delta held */
+#define IMUQ_HEADING_FLAG_NEW_FIELD  0x0004u /**< sample: a new field was accepted as the reference */
+#define IMUQ_HEADING_FLAG_REJECTED   0x0008u /**< sample: not used (zero, saturated, non-finite, or before the
+                                                  6-axis filter is initialised) */
+#define IMUQ_HEADING_FLAG_DT_CLAMPED 0x0010u /**< sample: dt beyond 1 s, used as 1 s */
+
+/** A magnetometer component at or beyond this (uT) is saturated (the Earth's field is 25-65 uT). */
+#define IMUQ_HEADING_MAG_MAX_UT 4096
+
+/** Settings of the heading module, shared by both arithmetics; imuq_heading_settings_default() /
+ * IMUQ_HEADING_SETTINGS_DEFAULT give the documented defaults; init clamps out-of-range values to the range given. */
+typedef struct {
+    uint32_t tau_mag_us;         /**< heading correction time constant [100 ms, 600 s] (9 s) */
+    uint32_t current_tau_us;     /**< low-pass of the field's norm and dip [0, 10 s] (50 ms) */
+    uint32_t ref_tau_us;         /**< reference norm and dip learnt over [1 s, 600 s] (20 s) */
+    uint32_t norm_tol_pct;       /**< disturbed: norm off its reference by more than this % [1, 100] (10) */
+    uint32_t dip_tol_mdeg;       /**< disturbed: dip off its reference by more than this [500, 90 000] (10 000) */
+    uint32_t undisturbed_us;     /**< back to undisturbed after this long within the tolerances [0, 60 s] (0.5 s) */
+    uint32_t new_field_us;       /**< a new field is accepted after this long constant while turning [1 s, 600 s]
+                                      (20 s) */
+    uint32_t new_field_first_us; /**< ... the first field [0, 600 s] (5 s) */
+    uint32_t new_field_rate_mdps; /**< "turning": the gyro's low-pass beyond this, mdeg/s [0, 1 000 000] (20 000) */
+    uint32_t hard_iron_tau_us;   /**< online hard-iron tracking time constant [0 = off, 1 s .. 3600 s] (0) */
+} imuq_heading_settings_t;
+
+/** The defaults, as a constant initialiser. */
+#define IMUQ_HEADING_SETTINGS_DEFAULT {9000000u, 50000u, 20000000u, 10u, 10000u, 500000u, 20000000u, 5000000u, \
+                                       20000u, 0u}
+/** The defaults, as an object. */
+extern const imuq_heading_settings_t imuq_heading_settings_default_value;
+/** Fill *s with the defaults (s must not be NULL). */
+void imuq_heading_settings_default(imuq_heading_settings_t *s);
+/** sizeof(imuq_heading_settings_t), for bindings that mirror the struct. */
+size_t imuq_heading_settings_size(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
