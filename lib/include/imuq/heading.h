@@ -21,8 +21,11 @@ extern "C" {
  *   of dip is rejected (IMUQ_HEADING_FLAG_DISTURBED) and delta is held: the heading is the gyro's meanwhile;
  * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm and dip stay constant while
  *   the body turns for new_field_us (the first field, for new_field_first_us);
- * - hard iron that moves with the body (a magnet or a motor's field on the board) is tracked online (see the
- *   state's documentation) when hard_iron_tau_us is not 0;
+ * - the heading test: once a field is accepted, a sample whose heading disagrees with delta by more than
+ *   heading_tol_mdeg is disturbed too (the 6-axis heading drifts by the vertical bias, a fraction of a degree per
+ *   minute: a field that turns with the body, a magnet on the board, fails this test while its norm and dip may
+ *   pass); the disturbance is never corrected towards, however long it lasts: only a new field accepted as above
+ *   ends it;
  * - unusable samples (all zero, a component at or beyond IMUQ_HEADING_MAG_MAX_UT, non-finite) are skipped and
  *   flagged; without any magnetometer sample the attitude is the 6-axis filter's, bit for bit.
  * The magnetometer arrives at its own rate (dt_us since the previous magnetometer sample). Method and
@@ -39,6 +42,22 @@ extern "C" {
 /** A magnetometer component at or beyond this (uT) is saturated (the Earth's field is 25-65 uT). */
 #define IMUQ_HEADING_MAG_MAX_UT 4096
 
+/** Integer bookkeeping of a heading state, part of both twins (touch only through the functions). */
+typedef struct {
+    uint32_t flags;          /**< flags of the last update (the state flags persist) */
+    uint32_t und_us;         /**< us within the reference's tolerances in a row (saturates) */
+    uint32_t cand_us;        /**< us turning with the candidate field constant (saturates) */
+    uint32_t pend_us;        /**< us of skipped samples, added to the next used one's dt */
+    uint16_t und_set_cs;     /**< settings' undisturbed_us, in 10 ms (rounded) */
+    uint16_t new_cs;         /**< settings' new_field_us, in 10 ms */
+    uint16_t new_first_cs;   /**< settings' new_field_first_us, in 10 ms */
+    uint16_t start_n;        /**< fast start: samples used so far (0: over; the gain is at least 1 / n) */
+    uint16_t dip_tol13;      /**< settings' dip_tol_mdeg, rad x 2^13 (rounded) */
+    uint16_t hd_tol13;       /**< settings' heading_tol_mdeg, rad x 2^13 (rounded) */
+    uint8_t norm_tol_pct;    /**< settings' norm_tol_pct */
+    uint8_t reacquire;       /**< 1: a new field was accepted, the heading test waits until the heading agrees */
+} imuq_heading_core_t;
+
 /** Settings of the heading module, shared by both arithmetics; imuq_heading_settings_default() /
  * IMUQ_HEADING_SETTINGS_DEFAULT give the documented defaults; init clamps out-of-range values to the range given. */
 typedef struct {
@@ -47,17 +66,18 @@ typedef struct {
     uint32_t ref_tau_us;         /**< reference norm and dip learnt over [1 s, 600 s] (20 s) */
     uint32_t norm_tol_pct;       /**< disturbed: norm off its reference by more than this % [1, 100] (10) */
     uint32_t dip_tol_mdeg;       /**< disturbed: dip off its reference by more than this [500, 90 000] (10 000) */
-    uint32_t undisturbed_us;     /**< back to undisturbed after this long within the tolerances [0, 60 s] (0.5 s) */
+    uint32_t undisturbed_us;     /**< back to undisturbed after this long within the tolerances [0, 60 s] (0.5 s;
+                                      this and the next two are kept at 10 ms resolution, rounded) */
     uint32_t new_field_us;       /**< a new field is accepted after this long constant while turning [1 s, 600 s]
                                       (20 s) */
     uint32_t new_field_first_us; /**< ... the first field [0, 600 s] (5 s) */
     uint32_t new_field_rate_mdps; /**< "turning": the gyro's low-pass beyond this, mdeg/s [0, 1 000 000] (20 000) */
-    uint32_t hard_iron_tau_us;   /**< online hard-iron tracking time constant [0 = off, 1 s .. 3600 s] (0) */
+    uint32_t heading_tol_mdeg;   /**< disturbed: heading off delta by more than this [1 000, 180 000] (20 000) */
 } imuq_heading_settings_t;
 
 /** The defaults, as a constant initialiser. */
 #define IMUQ_HEADING_SETTINGS_DEFAULT {9000000u, 50000u, 20000000u, 10u, 10000u, 500000u, 20000000u, 5000000u, \
-                                       20000u, 0u}
+                                       20000u, 20000u}
 /** The defaults, as an object. */
 extern const imuq_heading_settings_t imuq_heading_settings_default_value;
 /** Fill *s with the defaults (s must not be NULL). */

@@ -13,10 +13,18 @@
 extern "C" {
 #endif
 
-/** Heading state: caller-allocated beside the 6-axis state, touch only through the functions. */
+/** Heading state: caller-allocated beside the 6-axis state, touch only through the functions (number formats in
+ * heading_q16.c). */
 typedef struct {
-    uint32_t flags;   /**< placeholder layout, replaced by the implementation */
-    int32_t delta;        /**< heading offset, rad */
+    imuq_heading_core_t core; /**< integer bookkeeping shared with the float twin */
+    uint32_t r_mag;           /**< 2^40 / tau_mag_us: the heading gain per us */
+    uint32_t r_cur;           /**< 2^40 / current_tau_us (0: no low-pass) */
+    uint32_t r_ref;           /**< 2^40 / ref_tau_us */
+    int32_t turn25;           /**< "turning" threshold, rate25 */
+    int32_t cs[2];            /**< cos, sin of delta / 2, Q30 */
+    int32_t nd[2];            /**< low-passed norm (uT Q16) and dip (rad Q16) of the field */
+    int32_t ref[2];           /**< reference norm and dip (0 0: none) */
+    int32_t cand[2];          /**< candidate norm and dip */
 } imuq_heading_q16_t;
 
 /** Reset: no heading (offset 0, no reference field). settings NULL = defaults; out-of-range values are clamped. */
@@ -24,14 +32,14 @@ void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t 
 /** One magnetometer sample (uT, Q16.16, body axes, calibrated: imuq/magcal.h), dt_us since the previous magnetometer
  * sample (0 on the first), after the 6-axis update f of the same instant. Returns the heading flags. */
 uint32_t imuq_heading_update_q16(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t mag_ut, uint32_t dt_us);
-/** The 9-axis attitude, body -> earth (ENU): the 6-axis f turned about "up" by the heading offset. */
+/** The 9-axis attitude, body -> earth (ENU), Q16 rounded: the 6-axis f turned about "up" by the heading offset. */
 imuq_quat_q16_t imuq_heading_get_quat_q16(const imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f);
+/** The same in Q2.30 (the product of the 6-axis Q2.30 attitude and the offset, each component rounded once). */
+void imuq_heading_get_quat_q30_q16(const imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t q30[4]);
 /** The heading offset added to the 6-axis filter's heading, rad, in (-pi, pi]. */
 int32_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h);
 /** The reference field: x norm (uT), y dip (rad, positive down), z 0; all 0 before a field is accepted. */
 imuq_vec3_q16_t imuq_heading_get_field_q16(const imuq_heading_q16_t *h);
-/** The hard-iron estimate, uT, body axes (0 while tracking is off). */
-imuq_vec3_q16_t imuq_heading_get_hard_iron_q16(const imuq_heading_q16_t *h);
 /** Flags of the last update (0 after init). */
 uint32_t imuq_heading_get_flags_q16(const imuq_heading_q16_t *h);
 size_t imuq_heading_state_size_q16(void); /**< sizeof(imuq_heading_q16_t), for bindings */

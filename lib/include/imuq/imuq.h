@@ -13,6 +13,9 @@
 #include "imuq/integrate_f32.h"
 #include "imuq/ahrs_q16.h"
 #include "imuq/ahrs_f32.h"
+#include "imuq/heading_q16.h"
+#include "imuq/heading_f32.h"
+#include "imuq/magcal.h"
 #include "imuq/convention.h"
 
 #endif

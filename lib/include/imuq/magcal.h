@@ -4,6 +4,7 @@
 #ifndef IMUQ_MAGCAL_H
 #define IMUQ_MAGCAL_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "imuq/types.h"
 
@@ -35,6 +36,13 @@ imuq_vec3_f32_t imuq_magcal_apply_f32(const imuq_magcal_f32_t *c, imuq_vec3_f32_
 imuq_vec3_q16_t imuq_mag_counts_to_ut_q16(const int16_t counts[3], uint32_t num, uint32_t den);
 /** Counts -> uT in single precision: counts x num / den (den 0 gives 0). */
 imuq_vec3_f32_t imuq_mag_counts_to_ut_f32(const int16_t counts[3], uint32_t num, uint32_t den);
+/** Batch helper (bindings, the firmware's replay): counts[3*i..] -> uT Q16 (num / den), then the calibration c
+ * (NULL: none), into out_ut[3*i..], each row exactly as imuq_mag_counts_to_ut_q16 + imuq_magcal_apply_q16. */
+size_t imuq_magcal_run_q16(const imuq_magcal_q16_t *c, const int16_t *counts, size_t n, uint32_t num, uint32_t den,
+                           int32_t *out_ut);
+/** Batch helper, float path: rows as imuq_mag_counts_to_ut_f32 + imuq_magcal_apply_f32 (c NULL: none). */
+size_t imuq_magcal_run_f32(const imuq_magcal_f32_t *c, const int16_t *counts, size_t n, uint32_t num, uint32_t den,
+                           float *out_ut);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,30 @@
+/* Private: the heading module's integer bookkeeping both twins share (heading.c): settings, the disturbance and
+ * new-field state machine, the magnetometer's dt. */
+#ifndef IMUQ_HEADING_CORE_H
+#define IMUQ_HEADING_CORE_H
+
+#include <stdint.h>
+#include "imuq/heading.h"
+
+/* What a twin does with a sample after imuq_heading_core_step (bits). */
+#define IMUQ_HEADING_DO_REF     1u /* learn the reference from the low-passed norm and dip */
+#define IMUQ_HEADING_DO_CAND    2u /* learn the candidate from them */
+#define IMUQ_HEADING_DO_RESTART 4u /* restart the candidate at them */
+#define IMUQ_HEADING_DO_TAKE    8u /* take the candidate as the reference (after DO_CAND) */
+
+/* Clamp *s to the documented ranges (heading.h). */
+void imuq_heading_settings_clamp(imuq_heading_settings_t *s);
+/* Reset the bookkeeping from clamped settings. */
+void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_t *s);
+/* The dt a usable sample integrates: the skipped samples' time added, clamped to 1 s (DT_CLAMPED in flags). */
+uint32_t imuq_heading_core_dt(imuq_heading_core_t *c, uint32_t dt_us, uint32_t *flags);
+/* A skipped sample: its dt is kept for the next used one; returns the flags (REJECTED, the state flags kept). */
+uint32_t imuq_heading_core_skip(imuq_heading_core_t *c, uint32_t dt_us);
+/* The state machine for one used sample: in_ref (within the reference's tolerances), in_cand (the candidate's),
+ * turning; updates DISTURBED / VALID / NEW_FIELD in *flags and the timers; returns the IMUQ_HEADING_DO_* bits. */
+unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand, int turning, uint32_t dt,
+                                uint32_t *flags);
+/* The heading test applies (a field accepted and the heading re-acquired since). */
+int imuq_heading_core_heading_test(const imuq_heading_core_t *c, uint32_t flags);
+
+#endif

@@ -1,0 +1,220 @@
+/* Heading from a magnetometer, float twin (imuq/heading.h): the same phases as heading_q16.c, single precision. */
+#include "imuq/heading_f32.h"
+#include <math.h>
+#include "imuq/quat_f32.h"
+#include "ahrs_core.h"
+#include "heading_core.h"
+
+#define DEG_MILLI_TO_RAD 1.74532925e-5f /* pi / 180 / 1000 */
+
+static float inv_tau(uint32_t tau_us) { return tau_us ? 1.0f / (float)tau_us : 0.0f; }
+
+void imuq_heading_init_f32(imuq_heading_f32_t *h, const imuq_heading_settings_t *settings)
+{
+    imuq_heading_settings_t s = settings ? *settings : imuq_heading_settings_default_value;
+    imuq_heading_settings_clamp(&s);
+    imuq_heading_core_init(&h->core, &s);
+    h->r_mag = inv_tau(s.tau_mag_us);
+    h->r_cur = inv_tau(s.current_tau_us);
+    h->r_ref = inv_tau(s.ref_tau_us);
+    h->turn = (float)s.new_field_rate_mdps * DEG_MILLI_TO_RAD;
+    h->cs[0] = 1.0f;
+    h->cs[1] = 0.0f;
+    h->nd[0] = h->nd[1] = h->ref[0] = h->ref[1] = h->cand[0] = h->cand[1] = 0.0f;
+}
+
+/* gain dt / tau, at most 1 (r = 1 / tau; 0: no low-pass, gain 1) */
+static float gain(float r, uint32_t dt) { float k = r * (float)dt; return (r == 0.0f || k > 1.0f) ? 1.0f : k; }
+
+/* phase_input: a usable sample (finite, below IMUQ_HEADING_MAG_MAX_UT, not all zero) */
+static int phase_input(imuq_vec3_f32_t m)
+{
+    const float lim = (float)IMUQ_HEADING_MAG_MAX_UT;
+    if (!(fabsf(m.x) < lim && fabsf(m.y) < lim && fabsf(m.z) < lim)) return 0; /* NaN fails too */
+    return m.x != 0.0f || m.y != 0.0f || m.z != 0.0f;
+}
+
+/* phase_field: the field in the 6-axis earth frame, its norm and dip low-passed; returns the earth-frame field */
+static imuq_vec3_f32_t phase_field(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, imuq_vec3_f32_t m, uint32_t dt)
+{
+    const imuq_vec3_f32_t e = imuq_quat_rotate_f32(imuq_ahrs_get_quat_f32(f), m);
+    const float hor = sqrtf(e.x * e.x + e.y * e.y);
+    const float norm = sqrtf(hor * hor + e.z * e.z);
+    const float dip = atan2f(-e.z, hor);
+    if (h->nd[0] == 0.0f) {
+        h->nd[0] = norm;
+        h->nd[1] = dip;
+    } else {
+        const float k = gain(h->r_cur, dt);
+        h->nd[0] += k * (norm - h->nd[0]);
+        h->nd[1] += k * (dip - h->nd[1]);
+    }
+    return e;
+}
+
+/* the heading disagreement: the field's horizontal direction turned by delta, against north (rad, (-pi, pi]) */
+static float disagreement(const imuq_heading_f32_t *h, imuq_vec3_f32_t e)
+{
+    const float c = h->cs[0], s = h->cs[1];
+    const float cd = c * c - s * s, sd = 2.0f * c * s; /* cos, sin delta */
+    return atan2f(cd * e.x - sd * e.y, sd * e.x + cd * e.y);
+}
+
+static int within(const float nd[2], const float r[2], float tol, float dip_tol)
+{
+    return fabsf(nd[0] - r[0]) < tol * r[0] && fabsf(nd[1] - r[1]) < dip_tol;
+}
+
+/* phase_test: the state machine's inputs, then its step */
+static unsigned phase_test(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float dis, uint32_t dt, uint32_t *fl)
+{
+    const float tol = (float)h->core.norm_tol_pct * 0.01f;
+    const float dip_tol = (float)h->core.dip_tol13 * (1.0f / 8192.0f), hd_tol = (float)h->core.hd_tol13 * (1.0f / 8192.0f);
+    const int in_ref = within(h->nd, h->ref, tol, dip_tol) &&
+                       (!imuq_heading_core_heading_test(&h->core, *fl) || fabsf(dis) < hd_tol);
+    const int in_cand = within(h->nd, h->cand, tol, dip_tol);
+    const float g2 = f->rg_y[0] * f->rg_y[0] + f->rg_y[1] * f->rg_y[1] + f->rg_y[2] * f->rg_y[2];
+    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= h->turn * h->turn, dt, fl);
+}
+
+/* phase_learn: the reference and the candidate follow the low-passed norm and dip */
+static void phase_learn(imuq_heading_f32_t *h, unsigned act, uint32_t dt)
+{
+    const float k = gain(h->r_ref, dt);
+    if (act & IMUQ_HEADING_DO_REF) {
+        h->ref[0] += k * (h->nd[0] - h->ref[0]);
+        h->ref[1] += k * (h->nd[1] - h->ref[1]);
+    }
+    if (act & IMUQ_HEADING_DO_CAND) {
+        h->cand[0] += k * (h->nd[0] - h->cand[0]);
+        h->cand[1] += k * (h->nd[1] - h->cand[1]);
+    }
+    if (act & IMUQ_HEADING_DO_RESTART) {
+        h->cand[0] = h->nd[0];
+        h->cand[1] = h->nd[1];
+    }
+    if (act & IMUQ_HEADING_DO_TAKE) {
+        h->ref[0] = h->cand[0];
+        h->ref[1] = h->cand[1];
+    }
+}
+
+/* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
+static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_t fl)
+{
+    const float km = gain(h->r_mag, dt);
+    float k = (fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0.0f : km;
+    if (h->core.start_n) {
+        const float ki = 1.0f / (float)h->core.start_n;
+        if (k < ki) k = ki;
+        h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
+    }
+    if (k > 0.0f) {
+        const float a = 0.5f * k * dis, ca = cosf(a), sa = sinf(a);
+        float c = h->cs[0] * ca - h->cs[1] * sa, s = h->cs[1] * ca + h->cs[0] * sa;
+        const float n = 1.5f - 0.5f * (c * c + s * s); /* one Newton step to |cs| = 1 */
+        h->cs[0] = c * n;
+        h->cs[1] = s * n;
+    }
+    if (h->core.reacquire && fabsf(dis) * 16384.0f < (float)h->core.hd_tol13) h->core.reacquire = 0u;
+}
+
+uint32_t imuq_heading_update_f32(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, imuq_vec3_f32_t mag_ut,
+                                 uint32_t dt_us)
+{
+    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED);
+    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED)) {
+        return imuq_heading_core_skip(&h->core, dt_us);
+    }
+    {
+        const uint32_t dt = imuq_heading_core_dt(&h->core, dt_us, &fl);
+        const imuq_vec3_f32_t e = phase_field(h, f, mag_ut, dt);
+        const float dis = disagreement(h, e);
+        const unsigned act = phase_test(h, f, dis, dt, &fl);
+        phase_learn(h, act, dt);
+        phase_correct(h, dis, dt, fl);
+    }
+    return h->core.flags = fl;
+}
+
+imuq_quat_f32_t imuq_heading_get_quat_f32(const imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f)
+{
+    const imuq_quat_f32_t q = imuq_ahrs_get_quat_f32(f);
+    const float c = h->cs[0], s = h->cs[1];
+    imuq_quat_f32_t r;
+    r.w = c * q.w - s * q.z;
+    r.x = c * q.x - s * q.y;
+    r.y = c * q.y + s * q.x;
+    r.z = c * q.z + s * q.w;
+    return r;
+}
+
+float imuq_heading_get_offset_f32(const imuq_heading_f32_t *h) { return 2.0f * atan2f(h->cs[1], h->cs[0]); }
+
+imuq_vec3_f32_t imuq_heading_get_field_f32(const imuq_heading_f32_t *h)
+{
+    imuq_vec3_f32_t v;
+    v.x = h->ref[0];
+    v.y = h->ref[1];
+    v.z = 0.0f;
+    return v;
+}
+
+uint32_t imuq_heading_get_flags_f32(const imuq_heading_f32_t *h) { return h->core.flags; }
+
+size_t imuq_heading_state_size_f32(void) { return sizeof(imuq_heading_f32_t); }
+
+static void run_out(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, size_t i, uint32_t fl, float *out_q,
+                    uint32_t *out_flags, uint32_t *out_hflags)
+{
+    if (out_q) {
+        const imuq_quat_f32_t q = imuq_heading_get_quat_f32(h, f);
+        out_q[4 * i] = q.w; out_q[4 * i + 1] = q.x; out_q[4 * i + 2] = q.y; out_q[4 * i + 3] = q.z;
+    }
+    if (out_flags) out_flags[i] = fl;
+    if (out_hflags) out_hflags[i] = h->core.flags;
+}
+
+static uint32_t run_mag(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, const float *mag, const uint8_t *mag_ok,
+                        size_t i, uint32_t mdt)
+{
+    if (!mag_ok || mag_ok[i]) {
+        imuq_vec3_f32_t m;
+        m.x = mag[3 * i]; m.y = mag[3 * i + 1]; m.z = mag[3 * i + 2];
+        (void)imuq_heading_update_f32(h, f, m, mdt);
+        return 0u;
+    }
+    return mdt;
+}
+
+static uint32_t add_upto(uint32_t a, uint32_t b) { return a > UINT32_MAX - b ? UINT32_MAX : a + b; }
+
+size_t imuq_heading_run_f32(imuq_ahrs_f32_t *f, imuq_heading_f32_t *h, const float *in, const uint32_t *dt_us,
+                            const float *mag, const uint8_t *mag_ok, size_t n, float *out_q, uint32_t *out_flags,
+                            uint32_t *out_hflags)
+{
+    uint32_t mdt = 0u;
+    for (size_t i = 0; i < n; i++) {
+        imuq_vec3_f32_t g, a;
+        uint32_t fl;
+        g.x = in[6 * i]; g.y = in[6 * i + 1]; g.z = in[6 * i + 2];
+        a.x = in[6 * i + 3]; a.y = in[6 * i + 4]; a.z = in[6 * i + 5];
+        fl = imuq_ahrs_update_f32(f, g, a, dt_us[i]);
+        mdt = run_mag(h, f, mag, mag_ok, i, add_upto(mdt, dt_us[i]));
+        run_out(h, f, i, fl, out_q, out_flags, out_hflags);
+    }
+    return n;
+}
+
+size_t imuq_heading_run_raw_f32(imuq_ahrs_f32_t *f, imuq_heading_f32_t *h, const int16_t *raw,
+                                const uint32_t *dt_us, const float *mag, const uint8_t *mag_ok, size_t n, float *out_q,
+                                uint32_t *out_flags, uint32_t *out_hflags)
+{
+    uint32_t mdt = 0u;
+    for (size_t i = 0; i < n; i++) {
+        const uint32_t fl = imuq_ahrs_update_raw_f32(f, imuq_raw_from_counts(&raw[6 * i]), dt_us[i]);
+        mdt = run_mag(h, f, mag, mag_ok, i, add_upto(mdt, dt_us[i]));
+        run_out(h, f, i, fl, out_q, out_flags, out_hflags);
+    }
+    return n;
+}

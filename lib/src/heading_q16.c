@@ -1,0 +1,297 @@
+/* Heading from a magnetometer, integer twin (imuq/heading.h): the same phases as heading_f32.c.
+ * Number formats: field uT Q16.16 (|component| < 4096 uT = 2^28); the 6-axis attitude Q2.30; norm uT Q16, dip
+ * rad Q16; heading disagreement rad Q29 (|d| <= pi < 4); cos, sin of delta / 2 Q30; gains Q30 from
+ * r = round(2^40 / tau_us) times dt (at most 1). Products are exact (32 x 32 -> 64 bit) and each result is
+ * rounded to nearest (ties away from zero) once. */
+#include "imuq/heading_q16.h"
+#include "fixed.h"
+#include "q16_internal.h"
+#include "ahrs_core.h"
+#include "heading_core.h"
+
+#define ONE30 ((int32_t)1 << 30)
+/* mdeg -> rad: x pi / 180000, Q16 and Q29 (exact integer ratios of the rounded constant FX_C(pi / 180000, 40)) */
+#define MDEG_RAD_Q40 INT64_C(19188373) /* round(2^40 pi / 180000) */
+
+static uint32_t inv_tau(uint32_t tau_us)
+{
+    return tau_us ? (uint32_t)((((uint64_t)1 << 40) + tau_us / 2u) / tau_us) : 0u;
+}
+
+void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t *settings)
+{
+    imuq_heading_settings_t s = settings ? *settings : imuq_heading_settings_default_value;
+    imuq_heading_settings_clamp(&s);
+    imuq_heading_core_init(&h->core, &s);
+    h->r_mag = inv_tau(s.tau_mag_us);
+    h->r_cur = inv_tau(s.current_tau_us);
+    h->r_ref = inv_tau(s.ref_tau_us);
+    /* mdeg/s -> rate25: x pi / 180000 x 2^25 */
+    h->turn25 = (int32_t)fx_rshift64((int64_t)s.new_field_rate_mdps * MDEG_RAD_Q40, 15);
+    h->cs[0] = ONE30;
+    h->cs[1] = 0;
+    h->nd[0] = h->nd[1] = h->ref[0] = h->ref[1] = h->cand[0] = h->cand[1] = 0;
+}
+
+/* gain dt / tau in Q30, at most 1 (r = 2^40 / tau; 0: no low-pass, gain 1); dt <= 1 s */
+static int32_t gain(uint32_t r, uint32_t dt)
+{
+    const uint64_t k = fx_umul64(r, dt) >> 10;
+    return (r == 0u || k >= (uint64_t)ONE30) ? ONE30 : (int32_t)k;
+}
+
+/* a + round(k (b - a) / 2^30): a low-pass step (|b - a| < 2^30) */
+static int32_t follow(int32_t a, int32_t b, int32_t k) { return a + fx_mulr(k, b - a, 30); }
+
+/* round((a b + c d) / 2^30) of Q30 factors, saturated */
+static int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
+{
+    return fx_sat32(fx_rshift64(fx_smul64(a, b) + fx_smul64(c, d), 30));
+}
+
+/* phase_input: a usable sample (below IMUQ_HEADING_MAG_MAX_UT, not all zero) */
+static int phase_input(imuq_vec3_q16_t m)
+{
+    const uint32_t lim = (uint32_t)IMUQ_HEADING_MAG_MAX_UT << 16;
+    if (fx_uabs(m.x) >= lim || fx_uabs(m.y) >= lim || fx_uabs(m.z) >= lim) return 0;
+    return m.x != 0 || m.y != 0 || m.z != 0;
+}
+
+/* phase_field: the field in the 6-axis earth frame (uT Q16), its norm and dip low-passed */
+static void phase_field(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t m, uint32_t dt,
+                        int32_t e[3])
+{
+    int32_t q[4], t[3];
+    const int32_t v[3] = {m.x, m.y, m.z};
+    int i;
+    imuq_ahrs_get_quat_q30_q16(f, q);
+    /* e = v + w t + u x t, t = 2 u x v (u = q's vector part) */
+    for (i = 0; i < 3; i++) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        t[i] = fx_sat32(fx_rshift64(fx_smul64(q[1 + j], v[k]) - fx_smul64(q[1 + k], v[j]), 29));
+    }
+    for (i = 0; i < 3; i++) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        e[i] = fx_sat32(v[i] + fx_rshift64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
+                                           fx_smul64(q[1 + k], t[j]), 30));
+    }
+    {
+        const uint64_t h2 = fx_umul64(fx_uabs(e[0]), fx_uabs(e[0])) + fx_umul64(fx_uabs(e[1]), fx_uabs(e[1]));
+        const uint64_t hor = fx_isqrt64_round(h2);
+        const int32_t norm = (int32_t)fx_isqrt64_round(h2 + fx_umul64(fx_uabs(e[2]), fx_uabs(e[2])));
+        const int32_t dip = (int32_t)fx_rshift64(imuq_atan2_q30(-(int64_t)e[2], (int64_t)hor), 14);
+        if (h->nd[0] == 0) {
+            h->nd[0] = norm;
+            h->nd[1] = dip;
+        } else {
+            const int32_t k = gain(h->r_cur, dt);
+            h->nd[0] = follow(h->nd[0], norm, k);
+            h->nd[1] = follow(h->nd[1], dip, k);
+        }
+    }
+}
+
+/* the heading disagreement: the field's horizontal direction turned by delta, against north (rad Q29) */
+static int32_t disagreement(const imuq_heading_q16_t *h, const int32_t e[3])
+{
+    const int32_t c = h->cs[0], s = h->cs[1];
+    const int32_t cd = dot2(c, c, -s, s), sd = dot2(c, s, s, c); /* cos, sin delta, Q30 */
+    const int64_t x = fx_rshift64(fx_smul64(cd, e[0]) - fx_smul64(sd, e[1]), 30);
+    const int64_t y = fx_rshift64(fx_smul64(sd, e[0]) + fx_smul64(cd, e[1]), 30);
+    return (int32_t)fx_rshift64(imuq_atan2_q30(x, y), 1);
+}
+
+static int within(const int32_t nd[2], const int32_t r[2], uint32_t pct, int32_t dip_tol)
+{
+    const uint64_t dn = fx_uabs64((int64_t)nd[0] - r[0]);
+    return r[0] > 0 && dn * 100u < (uint64_t)pct * (uint32_t)r[0] && fx_uabs64((int64_t)nd[1] - r[1]) < (uint32_t)dip_tol;
+}
+
+/* phase_test: the state machine's inputs, then its step */
+static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t dis, uint32_t dt, uint32_t *fl)
+{
+    const int32_t dip_tol = (int32_t)h->core.dip_tol13 * 8; /* Q16 */
+    const int in_ref = within(h->nd, h->ref, h->core.norm_tol_pct, dip_tol) &&
+                       (!imuq_heading_core_heading_test(&h->core, *fl) || fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 16));
+    const int in_cand = within(h->nd, h->cand, h->core.norm_tol_pct, dip_tol);
+    uint64_t g2 = 0u;
+    int i;
+    for (i = 0; i < 3; i++) g2 += fx_umul64(fx_uabs(f->rg_y[i]), fx_uabs(f->rg_y[i]));
+    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= fx_umul64((uint32_t)h->turn25, (uint32_t)h->turn25),
+                                  dt, fl);
+}
+
+/* phase_learn: the reference and the candidate follow the low-passed norm and dip */
+static void phase_learn(imuq_heading_q16_t *h, unsigned act, uint32_t dt)
+{
+    const int32_t k = gain(h->r_ref, dt);
+    if (act & IMUQ_HEADING_DO_REF) {
+        h->ref[0] = follow(h->ref[0], h->nd[0], k);
+        h->ref[1] = follow(h->ref[1], h->nd[1], k);
+    }
+    if (act & IMUQ_HEADING_DO_CAND) {
+        h->cand[0] = follow(h->cand[0], h->nd[0], k);
+        h->cand[1] = follow(h->cand[1], h->nd[1], k);
+    }
+    if (act & IMUQ_HEADING_DO_RESTART) {
+        h->cand[0] = h->nd[0];
+        h->cand[1] = h->nd[1];
+    }
+    if (act & IMUQ_HEADING_DO_TAKE) {
+        h->ref[0] = h->cand[0];
+        h->ref[1] = h->cand[1];
+    }
+}
+
+/* cos and sin of a (rad Q30, |a| <= pi / 2) in Q30: the series to a^3 below 2^-8 (error < 2^-36), else exact */
+static void sincos30(int32_t a, int32_t *c, int32_t *s)
+{
+    if (fx_uabs(a) < ((uint32_t)1 << 22)) {
+        const int32_t a2 = fx_mulr(a, a, 30);
+        *c = ONE30 - (a2 + 1) / 2;
+        *s = a - fx_mulr(a2, a, 30) / 6;
+    } else {
+        int64_t s46, c46;
+        imuq_sincos_q46((int64_t)a * 65536, &s46, &c46);
+        *s = (int32_t)s46;
+        *c = (int32_t)c46;
+    }
+}
+
+/* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
+static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint32_t fl)
+{
+    const int32_t km = gain(h->r_mag, dt);
+    int32_t k = (fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0 : km;
+    if (h->core.start_n) {
+        const int32_t ki = (int32_t)((uint32_t)ONE30 / h->core.start_n);
+        if (k < ki) k = ki;
+        h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
+    }
+    if (k > 0) {
+        int32_t ca, sa, c, s, n;
+        sincos30(fx_mulr(k, dis, 30), &ca, &sa); /* k dis / 2 in Q30 = k dis in Q29 */
+        c = dot2(h->cs[0], ca, -h->cs[1], sa);
+        s = dot2(h->cs[1], ca, h->cs[0], sa);
+        n = ONE30 + ONE30 / 2 - (dot2(c, c, s, s) + 1) / 2; /* one Newton step to |cs| = 1 */
+        h->cs[0] = fx_mulr(c, n, 30);
+        h->cs[1] = fx_mulr(s, n, 30);
+    }
+    if (h->core.reacquire && fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 15)) h->core.reacquire = 0u;
+}
+
+uint32_t imuq_heading_update_q16(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t mag_ut,
+                                 uint32_t dt_us)
+{
+    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED);
+    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED)) {
+        return imuq_heading_core_skip(&h->core, dt_us);
+    }
+    {
+        int32_t e[3];
+        const uint32_t dt = imuq_heading_core_dt(&h->core, dt_us, &fl);
+        phase_field(h, f, mag_ut, dt, e);
+        {
+            const int32_t dis = disagreement(h, e);
+            const unsigned act = phase_test(h, f, dis, dt, &fl);
+            phase_learn(h, act, dt);
+            phase_correct(h, dis, dt, fl);
+        }
+    }
+    return h->core.flags = fl;
+}
+
+void imuq_heading_get_quat_q30_q16(const imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t r[4])
+{
+    int32_t q[4];
+    const int32_t c = h->cs[0], s = h->cs[1];
+    imuq_ahrs_get_quat_q30_q16(f, q);
+    r[0] = dot2(c, q[0], -s, q[3]);
+    r[1] = dot2(c, q[1], -s, q[2]);
+    r[2] = dot2(c, q[2], s, q[1]);
+    r[3] = dot2(c, q[3], s, q[0]);
+}
+
+imuq_quat_q16_t imuq_heading_get_quat_q16(const imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f)
+{
+    int32_t q[4];
+    imuq_quat_q16_t r;
+    imuq_heading_get_quat_q30_q16(h, f, q);
+    r.w = fx_round32(q[0], 14);
+    r.x = fx_round32(q[1], 14);
+    r.y = fx_round32(q[2], 14);
+    r.z = fx_round32(q[3], 14);
+    return r;
+}
+
+imuq_q16_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h)
+{
+    return (imuq_q16_t)fx_rshift64(imuq_atan2_q30(h->cs[1], h->cs[0]), 13);
+}
+
+imuq_vec3_q16_t imuq_heading_get_field_q16(const imuq_heading_q16_t *h)
+{
+    imuq_vec3_q16_t v;
+    v.x = h->ref[0];
+    v.y = h->ref[1];
+    v.z = 0;
+    return v;
+}
+
+uint32_t imuq_heading_get_flags_q16(const imuq_heading_q16_t *h) { return h->core.flags; }
+
+size_t imuq_heading_state_size_q16(void) { return sizeof(imuq_heading_q16_t); }
+
+static void run_out(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, size_t i, uint32_t fl, int32_t *out_q16,
+                    uint32_t *out_flags, uint32_t *out_hflags)
+{
+    if (out_q16) {
+        const imuq_quat_q16_t q = imuq_heading_get_quat_q16(h, f);
+        out_q16[4 * i] = q.w; out_q16[4 * i + 1] = q.x; out_q16[4 * i + 2] = q.y; out_q16[4 * i + 3] = q.z;
+    }
+    if (out_flags) out_flags[i] = fl;
+    if (out_hflags) out_hflags[i] = h->core.flags;
+}
+
+static uint32_t run_mag(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, const int32_t *mag, const uint8_t *mag_ok,
+                        size_t i, uint32_t mdt)
+{
+    if (!mag_ok || mag_ok[i]) {
+        imuq_vec3_q16_t m;
+        m.x = mag[3 * i]; m.y = mag[3 * i + 1]; m.z = mag[3 * i + 2];
+        (void)imuq_heading_update_q16(h, f, m, mdt);
+        return 0u;
+    }
+    return mdt;
+}
+
+size_t imuq_heading_run_q16(imuq_ahrs_q16_t *f, imuq_heading_q16_t *h, const int32_t *in, const uint32_t *dt_us,
+                            const int32_t *mag, const uint8_t *mag_ok, size_t n, int32_t *out_q16,
+                            uint32_t *out_flags, uint32_t *out_hflags)
+{
+    uint32_t mdt = 0u;
+    for (size_t i = 0; i < n; i++) {
+        imuq_rate25_t g;
+        imuq_vec3_q16_t a;
+        uint32_t fl;
+        g.x = in[6 * i]; g.y = in[6 * i + 1]; g.z = in[6 * i + 2];
+        a.x = in[6 * i + 3]; a.y = in[6 * i + 4]; a.z = in[6 * i + 5];
+        fl = imuq_ahrs_update_q16(f, g, a, dt_us[i]);
+        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_upto(mdt, dt_us[i], UINT32_MAX));
+        run_out(h, f, i, fl, out_q16, out_flags, out_hflags);
+    }
+    return n;
+}
+
+size_t imuq_heading_run_raw_q16(imuq_ahrs_q16_t *f, imuq_heading_q16_t *h, const int16_t *raw,
+                                const uint32_t *dt_us, const int32_t *mag, const uint8_t *mag_ok, size_t n,
+                                int32_t *out_q16, uint32_t *out_flags, uint32_t *out_hflags)
+{
+    uint32_t mdt = 0u;
+    for (size_t i = 0; i < n; i++) {
+        const uint32_t fl = imuq_ahrs_update_raw_q16(f, imuq_raw_from_counts(&raw[6 * i]), dt_us[i]);
+        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_upto(mdt, dt_us[i], UINT32_MAX));
+        run_out(h, f, i, fl, out_q16, out_flags, out_hflags);
+    }
+    return n;
+}
