@@ -88,6 +88,7 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
             act |= IMUQ_HEADING_DO_TAKE;
             f = (f & ~IMUQ_HEADING_FLAG_DISTURBED) | IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_NEW_FIELD;
             c->und_us = (uint32_t)c->und_set_cs * 10000u;
+            c->cand_us = 0u; /* the next new field needs its own evidence */
             c->reacquire = 1u;
         }
     } else {

@@ -62,7 +62,7 @@ typedef struct {
  * IMUQ_HEADING_SETTINGS_DEFAULT give the documented defaults; init clamps out-of-range values to the range given. */
 typedef struct {
     uint32_t tau_mag_us;         /**< heading correction time constant [100 ms, 600 s] (9 s) */
-    uint32_t current_tau_us;     /**< low-pass of the field's norm and dip [0, 10 s] (50 ms) */
+    uint32_t current_tau_us;     /**< low-pass of the field's norm and dip [0, 10 s] (150 ms) */
     uint32_t ref_tau_us;         /**< reference norm and dip learnt over [1 s, 600 s] (20 s) */
     uint32_t norm_tol_pct;       /**< disturbed: norm off its reference by more than this % [1, 100] (10) */
     uint32_t dip_tol_mdeg;       /**< disturbed: dip off its reference by more than this [500, 90 000] (10 000) */
@@ -76,7 +76,7 @@ typedef struct {
 } imuq_heading_settings_t;
 
 /** The defaults, as a constant initialiser. */
-#define IMUQ_HEADING_SETTINGS_DEFAULT {9000000u, 50000u, 20000000u, 10u, 10000u, 500000u, 20000000u, 5000000u, \
+#define IMUQ_HEADING_SETTINGS_DEFAULT {9000000u, 150000u, 20000000u, 10u, 10000u, 500000u, 20000000u, 5000000u, \
                                        20000u, 20000u}
 /** The defaults, as an object. */
 extern const imuq_heading_settings_t imuq_heading_settings_default_value;
