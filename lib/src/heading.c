@@ -30,6 +30,9 @@ void imuq_heading_settings_clamp(imuq_heading_settings_t *s)
 void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_t *s)
 {
     c->flags = 0u;
+    c->cand_hd13 = 0;
+    c->last_hash = 0u;
+    c->repeats = 0u;
     c->und_us = 0u;
     c->cand_us = 0u;
     c->pend_us = 0u;
@@ -41,7 +44,6 @@ void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_
     /* mdeg -> rad x 2^13: x round(2^40 pi / 180000) / 2^27, rounded */
     c->dip_tol13 = (uint16_t)(((uint64_t)s->dip_tol_mdeg * 19188373u + ((uint64_t)1 << 26)) >> 27);
     c->hd_tol13 = (uint16_t)(((uint64_t)s->heading_tol_mdeg * 19188373u + ((uint64_t)1 << 26)) >> 27);
-    c->reacquire = 0u;
 }
 
 static uint32_t add_sat(uint32_t a, uint32_t b) { return a > UINT32_MAX - b ? UINT32_MAX : a + b; }
@@ -60,8 +62,20 @@ uint32_t imuq_heading_core_dt(imuq_heading_core_t *c, uint32_t dt_us, uint32_t *
 uint32_t imuq_heading_core_skip(imuq_heading_core_t *c, uint32_t dt_us)
 {
     c->pend_us = add_sat(c->pend_us, dt_us);
-    c->flags = (c->flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED)) | IMUQ_HEADING_FLAG_REJECTED;
-    return c->flags;
+    c->flags = (uint16_t)((c->flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED | IMUQ_HEADING_REACQUIRE)) |
+                          IMUQ_HEADING_FLAG_REJECTED);
+    return c->flags & IMUQ_HEADING_PUBLIC;
+}
+
+int imuq_heading_core_stuck(imuq_heading_core_t *c, uint16_t hash)
+{
+    if (hash == c->last_hash) {
+        if (c->repeats < UINT8_MAX) c->repeats++;
+    } else {
+        c->repeats = 0u;
+    }
+    c->last_hash = hash;
+    return c->repeats >= IMUQ_HEADING_STUCK_REPEATS;
 }
 
 unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand, int turning, uint32_t dt,
@@ -80,7 +94,10 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
         f |= IMUQ_HEADING_FLAG_DISTURBED;
     }
     if (in_cand) {
-        if (turning) c->cand_us = add_sat(c->cand_us, dt);
+        /* evidence for a new field only while the reference is rejected (else a disturbance that keeps the
+         * norm and dip would be taken at once on the undisturbed time before it) */
+        if (!(f & IMUQ_HEADING_FLAG_DISTURBED)) c->cand_us = 0u;
+        else if (turning) c->cand_us = add_sat(c->cand_us, dt);
         act |= IMUQ_HEADING_DO_CAND;
         if ((f & IMUQ_HEADING_FLAG_DISTURBED) &&
             (c->cand_us >= (uint32_t)c->new_cs * 10000u ||
@@ -89,7 +106,7 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
             f = (f & ~IMUQ_HEADING_FLAG_DISTURBED) | IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_NEW_FIELD;
             c->und_us = (uint32_t)c->und_set_cs * 10000u;
             c->cand_us = 0u; /* the next new field needs its own evidence */
-            c->reacquire = 1u;
+            f |= IMUQ_HEADING_REACQUIRE;
         }
     } else {
         c->cand_us = 0u;
@@ -101,5 +118,6 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
 
 int imuq_heading_core_heading_test(const imuq_heading_core_t *c, uint32_t flags)
 {
-    return (flags & IMUQ_HEADING_FLAG_VALID) && !c->reacquire;
+    (void)c;
+    return (flags & IMUQ_HEADING_FLAG_VALID) && !(flags & IMUQ_HEADING_REACQUIRE);
 }

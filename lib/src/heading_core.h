@@ -12,12 +12,20 @@
 #define IMUQ_HEADING_DO_RESTART 4u /* restart the candidate at them */
 #define IMUQ_HEADING_DO_TAKE    8u /* take the candidate as the reference (after DO_CAND) */
 
+/* Internal state bit in imuq_heading_core_t.flags (never returned): a new field was accepted, the heading test
+ * waits until the heading agrees with it. */
+#define IMUQ_HEADING_REACQUIRE 0x8000u
+/* The public flags of a state's flags field. */
+#define IMUQ_HEADING_PUBLIC 0x00FFu
+
 /* Clamp *s to the documented ranges (heading.h). */
 void imuq_heading_settings_clamp(imuq_heading_settings_t *s);
 /* Reset the bookkeeping from clamped settings. */
 void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_t *s);
 /* The dt a usable sample integrates: the skipped samples' time added, clamped to 1 s (DT_CLAMPED in flags). */
 uint32_t imuq_heading_core_dt(imuq_heading_core_t *c, uint32_t dt_us, uint32_t *flags);
+/* A stuck sensor: 1 when hash (of the sample's bits) repeats the last one's IMUQ_HEADING_STUCK_REPEATS times. */
+int imuq_heading_core_stuck(imuq_heading_core_t *c, uint16_t hash);
 /* A skipped sample: its dt is kept for the next used one; returns the flags (REJECTED, the state flags kept). */
 uint32_t imuq_heading_core_skip(imuq_heading_core_t *c, uint32_t dt_us);
 /* The state machine for one used sample: in_ref (within the reference's tolerances), in_cand (the candidate's),

@@ -1,6 +1,7 @@
 /* Heading from a magnetometer, float twin (imuq/heading.h): the same phases as heading_q16.c, single precision. */
 #include "imuq/heading_f32.h"
 #include <math.h>
+#include <string.h>
 #include "imuq/quat_f32.h"
 #include "ahrs_core.h"
 #include "heading_core.h"
@@ -17,6 +18,7 @@ void imuq_heading_init_f32(imuq_heading_f32_t *h, const imuq_heading_settings_t 
     h->r_mag = inv_tau(s.tau_mag_us);
     h->r_cur = inv_tau(s.current_tau_us);
     h->r_ref = inv_tau(s.ref_tau_us);
+    h->delta = 0.0f;
     h->turn = (float)s.new_field_rate_mdps * DEG_MILLI_TO_RAD;
     h->cs[0] = 1.0f;
     h->cs[1] = 0.0f;
@@ -25,6 +27,14 @@ void imuq_heading_init_f32(imuq_heading_f32_t *h, const imuq_heading_settings_t 
 
 /* gain dt / tau, at most 1 (r = 1 / tau; 0: no low-pass, gain 1) */
 static float gain(float r, uint32_t dt) { float k = r * (float)dt; return (r == 0.0f || k > 1.0f) ? 1.0f : k; }
+
+/* a hash of the sample's bits (a stuck sensor repeats them exactly) */
+static uint16_t bits_hash(imuq_vec3_f32_t m)
+{
+    uint32_t u[3];
+    memcpy(u, &m.x, 4); memcpy(&u[1], &m.y, 4); memcpy(&u[2], &m.z, 4);
+    return (uint16_t)((u[0] * 40503u) ^ (u[1] * 2654435761u) ^ (u[2] * 97u) ^ (u[2] >> 16));
+}
 
 /* phase_input: a usable sample (finite, below IMUQ_HEADING_MAG_MAX_UT, not all zero) */
 static int phase_input(imuq_vec3_f32_t m)
@@ -65,20 +75,28 @@ static int within(const float nd[2], const float r[2], float tol, float dip_tol)
     return fabsf(nd[0] - r[0]) < tol * r[0] && fabsf(nd[1] - r[1]) < dip_tol;
 }
 
-/* phase_test: the state machine's inputs, then its step */
-static unsigned phase_test(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float dis, uint32_t dt, uint32_t *fl)
+#define PI_F 3.14159265f
+
+/* an angle (rad, |a| < 3 pi) wrapped to (-pi, pi] */
+static float wrap(float a) { return a > PI_F ? a - 2.0f * PI_F : (a <= -PI_F ? a + 2.0f * PI_F : a); }
+
+/* phase_test: the state machine's inputs, then its step (psi: the field's heading in the 6-axis frame) */
+static unsigned phase_test(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float dis, float psi, uint32_t dt,
+                           uint32_t *fl)
 {
     const float tol = (float)h->core.norm_tol_pct * 0.01f;
     const float dip_tol = (float)h->core.dip_tol13 * (1.0f / 8192.0f), hd_tol = (float)h->core.hd_tol13 * (1.0f / 8192.0f);
     const int in_ref = within(h->nd, h->ref, tol, dip_tol) &&
                        (!imuq_heading_core_heading_test(&h->core, *fl) || fabsf(dis) < hd_tol);
-    const int in_cand = within(h->nd, h->cand, tol, dip_tol);
+    const int in_cand = within(h->nd, h->cand, tol, dip_tol) &&
+                        fabsf(wrap(psi - (float)h->core.cand_hd13 * (1.0f / 8192.0f))) < 2.0f * hd_tol &&
+                        h->nd[0] >= (float)IMUQ_HEADING_FIELD_MIN_UT && h->nd[0] <= (float)IMUQ_HEADING_FIELD_MAX_UT;
     const float g2 = f->rg_y[0] * f->rg_y[0] + f->rg_y[1] * f->rg_y[1] + f->rg_y[2] * f->rg_y[2];
     return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= h->turn * h->turn, dt, fl);
 }
 
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
-static void phase_learn(imuq_heading_f32_t *h, unsigned act, uint32_t dt)
+static void phase_learn(imuq_heading_f32_t *h, unsigned act, float psi, uint32_t dt)
 {
     const float k = gain(h->r_ref, dt);
     if (act & IMUQ_HEADING_DO_REF) {
@@ -92,6 +110,7 @@ static void phase_learn(imuq_heading_f32_t *h, unsigned act, uint32_t dt)
     if (act & IMUQ_HEADING_DO_RESTART) {
         h->cand[0] = h->nd[0];
         h->cand[1] = h->nd[1];
+        h->core.cand_hd13 = (int16_t)lrintf(psi * 8192.0f); /* |psi| <= pi: in range */
     }
     if (act & IMUQ_HEADING_DO_TAKE) {
         h->ref[0] = h->cand[0];
@@ -100,10 +119,10 @@ static void phase_learn(imuq_heading_f32_t *h, unsigned act, uint32_t dt)
 }
 
 /* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
-static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_t fl)
+static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_t *fl)
 {
     const float km = gain(h->r_mag, dt);
-    float k = (fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0.0f : km;
+    float k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0.0f : km;
     if (h->core.start_n) {
         const float ki = 1.0f / (float)h->core.start_n;
         if (k < ki) k = ki;
@@ -115,26 +134,29 @@ static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_
         const float n = 1.5f - 0.5f * (c * c + s * s); /* one Newton step to |cs| = 1 */
         h->cs[0] = c * n;
         h->cs[1] = s * n;
+        h->delta = wrap(h->delta + k * dis);
     }
-    if (h->core.reacquire && fabsf(dis) * 16384.0f < (float)h->core.hd_tol13) h->core.reacquire = 0u;
+    if (fabsf(dis) * 16384.0f < (float)h->core.hd_tol13) *fl &= ~(uint32_t)IMUQ_HEADING_REACQUIRE;
 }
 
 uint32_t imuq_heading_update_f32(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, imuq_vec3_f32_t mag_ut,
                                  uint32_t dt_us)
 {
-    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED);
-    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED)) {
+    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED | IMUQ_HEADING_REACQUIRE);
+    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED) || imuq_heading_core_stuck(&h->core, bits_hash(mag_ut))) {
         return imuq_heading_core_skip(&h->core, dt_us);
     }
     {
         const uint32_t dt = imuq_heading_core_dt(&h->core, dt_us, &fl);
         const imuq_vec3_f32_t e = phase_field(h, f, mag_ut, dt);
         const float dis = disagreement(h, e);
-        const unsigned act = phase_test(h, f, dis, dt, &fl);
-        phase_learn(h, act, dt);
-        phase_correct(h, dis, dt, fl);
+        const float psi = wrap(dis + h->delta);
+        const unsigned act = phase_test(h, f, dis, psi, dt, &fl);
+        phase_learn(h, act, psi, dt);
+        phase_correct(h, dis, dt, &fl);
     }
-    return h->core.flags = fl;
+    h->core.flags = (uint16_t)fl;
+    return fl & IMUQ_HEADING_PUBLIC;
 }
 
 imuq_quat_f32_t imuq_heading_get_quat_f32(const imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f)
@@ -149,7 +171,7 @@ imuq_quat_f32_t imuq_heading_get_quat_f32(const imuq_heading_f32_t *h, const imu
     return r;
 }
 
-float imuq_heading_get_offset_f32(const imuq_heading_f32_t *h) { return 2.0f * atan2f(h->cs[1], h->cs[0]); }
+float imuq_heading_get_offset_f32(const imuq_heading_f32_t *h) { return h->delta; }
 
 imuq_vec3_f32_t imuq_heading_get_field_f32(const imuq_heading_f32_t *h)
 {
@@ -160,7 +182,7 @@ imuq_vec3_f32_t imuq_heading_get_field_f32(const imuq_heading_f32_t *h)
     return v;
 }
 
-uint32_t imuq_heading_get_flags_f32(const imuq_heading_f32_t *h) { return h->core.flags; }
+uint32_t imuq_heading_get_flags_f32(const imuq_heading_f32_t *h) { return h->core.flags & IMUQ_HEADING_PUBLIC; }
 
 size_t imuq_heading_state_size_f32(void) { return sizeof(imuq_heading_f32_t); }
 
@@ -172,7 +194,7 @@ static void run_out(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, size_t i, u
         out_q[4 * i] = q.w; out_q[4 * i + 1] = q.x; out_q[4 * i + 2] = q.y; out_q[4 * i + 3] = q.z;
     }
     if (out_flags) out_flags[i] = fl;
-    if (out_hflags) out_hflags[i] = h->core.flags;
+    if (out_hflags) out_hflags[i] = h->core.flags & IMUQ_HEADING_PUBLIC;
 }
 
 static uint32_t run_mag(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, const float *mag, const uint8_t *mag_ok,

@@ -13,9 +13,9 @@
 /* mdeg -> rad: x pi / 180000, Q16 and Q29 (exact integer ratios of the rounded constant FX_C(pi / 180000, 40)) */
 #define MDEG_RAD_Q40 INT64_C(19188373) /* round(2^40 pi / 180000) */
 
-static uint32_t inv_tau(uint32_t tau_us)
+static uint32_t inv_tau(uint32_t tau_us, unsigned q)
 {
-    return tau_us ? (uint32_t)((((uint64_t)1 << 40) + tau_us / 2u) / tau_us) : 0u;
+    return tau_us ? (uint32_t)((((uint64_t)1 << q) + tau_us / 2u) / tau_us) : 0u;
 }
 
 void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t *settings)
@@ -23,9 +23,10 @@ void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t 
     imuq_heading_settings_t s = settings ? *settings : imuq_heading_settings_default_value;
     imuq_heading_settings_clamp(&s);
     imuq_heading_core_init(&h->core, &s);
-    h->r_mag = inv_tau(s.tau_mag_us);
-    h->r_cur = inv_tau(s.current_tau_us);
-    h->r_ref = inv_tau(s.ref_tau_us);
+    h->r_cur = inv_tau(s.current_tau_us, 40);
+    h->r_mag = (uint16_t)inv_tau(s.tau_mag_us, 32); /* tau >= 100 ms: < 2^16 */
+    h->r_ref = (uint16_t)inv_tau(s.ref_tau_us, 32);
+    h->delta = 0;
     /* mdeg/s -> rate25: x pi / 180000 x 2^25 */
     h->turn25 = (int32_t)fx_rshift64((int64_t)s.new_field_rate_mdps * MDEG_RAD_Q40, 15);
     h->cs[0] = ONE30;
@@ -33,11 +34,21 @@ void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t 
     h->nd[0] = h->nd[1] = h->ref[0] = h->ref[1] = h->cand[0] = h->cand[1] = 0;
 }
 
-/* gain dt / tau in Q30, at most 1 (r = 2^40 / tau; 0: no low-pass, gain 1); dt <= 1 s */
-static int32_t gain(uint32_t r, uint32_t dt)
+/* gain dt / tau in Q30, at most 1 (r = 2^q / tau, q = 40 or 32; 0: no low-pass, gain 1); dt <= 1 s */
+static int32_t gain(uint32_t r, unsigned q, uint32_t dt)
 {
-    const uint64_t k = fx_umul64(r, dt) >> 10;
+    const uint64_t k = q == 40u ? fx_umul64(r, dt) >> 10 : fx_umul64(r, dt) >> 2;
     return (r == 0u || k >= (uint64_t)ONE30) ? ONE30 : (int32_t)k;
+}
+
+#define PI29 INT64_C(1686629713) /* round(pi 2^29) */
+
+/* an angle (rad Q29, |a| < 3 pi) wrapped to (-pi, pi] */
+static int32_t wrap29(int64_t a)
+{
+    if (a > PI29) a -= 2 * PI29;
+    else if (a <= -PI29) a += 2 * PI29;
+    return (int32_t)a;
 }
 
 /* a + round(k (b - a) / 2^30): a low-pass step (|b - a| < 2^30) */
@@ -47,6 +58,13 @@ static int32_t follow(int32_t a, int32_t b, int32_t k) { return a + fx_mulr(k, b
 static int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
 {
     return fx_sat32(fx_rshift64(fx_smul64(a, b) + fx_smul64(c, d), 30));
+}
+
+/* a hash of the sample's bits (a stuck sensor repeats them exactly) */
+static uint16_t bits_hash(imuq_vec3_q16_t m)
+{
+    const uint32_t x = (uint32_t)m.x, y = (uint32_t)m.y, z = (uint32_t)m.z;
+    return (uint16_t)((x * 40503u) ^ (y * 2654435761u) ^ (z * 97u) ^ (z >> 16));
 }
 
 /* phase_input: a usable sample (below IMUQ_HEADING_MAG_MAX_UT, not all zero) */
@@ -84,7 +102,7 @@ static void phase_field(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_ve
             h->nd[0] = norm;
             h->nd[1] = dip;
         } else {
-            const int32_t k = gain(h->r_cur, dt);
+            const int32_t k = gain(h->r_cur, 40u, dt);
             h->nd[0] = follow(h->nd[0], norm, k);
             h->nd[1] = follow(h->nd[1], dip, k);
         }
@@ -107,13 +125,18 @@ static int within(const int32_t nd[2], const int32_t r[2], uint32_t pct, int32_t
     return r[0] > 0 && dn * 100u < (uint64_t)pct * (uint32_t)r[0] && fx_uabs64((int64_t)nd[1] - r[1]) < (uint32_t)dip_tol;
 }
 
-/* phase_test: the state machine's inputs, then its step */
-static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t dis, uint32_t dt, uint32_t *fl)
+/* phase_test: the state machine's inputs, then its step (psi: the field's heading in the 6-axis frame, Q29) */
+static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t dis, int32_t psi, uint32_t dt,
+                           uint32_t *fl)
 {
     const int32_t dip_tol = (int32_t)h->core.dip_tol13 * 8; /* Q16 */
+    const uint32_t hd_tol = (uint32_t)h->core.hd_tol13 << 16; /* Q29 */
     const int in_ref = within(h->nd, h->ref, h->core.norm_tol_pct, dip_tol) &&
-                       (!imuq_heading_core_heading_test(&h->core, *fl) || fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 16));
-    const int in_cand = within(h->nd, h->cand, h->core.norm_tol_pct, dip_tol);
+                       (!imuq_heading_core_heading_test(&h->core, *fl) || fx_uabs(dis) < hd_tol);
+    const int in_cand = within(h->nd, h->cand, h->core.norm_tol_pct, dip_tol) &&
+                        fx_uabs(wrap29((int64_t)psi - ((int64_t)h->core.cand_hd13 * 65536))) < 2 * hd_tol &&
+                        h->nd[0] >= (int32_t)IMUQ_HEADING_FIELD_MIN_UT * 65536 &&
+                        h->nd[0] <= (int32_t)IMUQ_HEADING_FIELD_MAX_UT * 65536;
     uint64_t g2 = 0u;
     int i;
     for (i = 0; i < 3; i++) g2 += fx_umul64(fx_uabs(f->rg_y[i]), fx_uabs(f->rg_y[i]));
@@ -122,9 +145,9 @@ static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int3
 }
 
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
-static void phase_learn(imuq_heading_q16_t *h, unsigned act, uint32_t dt)
+static void phase_learn(imuq_heading_q16_t *h, unsigned act, int32_t psi, uint32_t dt)
 {
-    const int32_t k = gain(h->r_ref, dt);
+    const int32_t k = gain(h->r_ref, 32u, dt);
     if (act & IMUQ_HEADING_DO_REF) {
         h->ref[0] = follow(h->ref[0], h->nd[0], k);
         h->ref[1] = follow(h->ref[1], h->nd[1], k);
@@ -136,6 +159,7 @@ static void phase_learn(imuq_heading_q16_t *h, unsigned act, uint32_t dt)
     if (act & IMUQ_HEADING_DO_RESTART) {
         h->cand[0] = h->nd[0];
         h->cand[1] = h->nd[1];
+        h->core.cand_hd13 = (int16_t)fx_round32(psi, 16);
     }
     if (act & IMUQ_HEADING_DO_TAKE) {
         h->ref[0] = h->cand[0];
@@ -159,10 +183,10 @@ static void sincos30(int32_t a, int32_t *c, int32_t *s)
 }
 
 /* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
-static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint32_t fl)
+static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint32_t *fl)
 {
-    const int32_t km = gain(h->r_mag, dt);
-    int32_t k = (fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0 : km;
+    const int32_t km = gain(h->r_mag, 32u, dt);
+    int32_t k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0 : km;
     if (h->core.start_n) {
         const int32_t ki = (int32_t)((uint32_t)ONE30 / h->core.start_n);
         if (k < ki) k = ki;
@@ -176,15 +200,17 @@ static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint3
         n = ONE30 + ONE30 / 2 - (dot2(c, c, s, s) + 1) / 2; /* one Newton step to |cs| = 1 */
         h->cs[0] = fx_mulr(c, n, 30);
         h->cs[1] = fx_mulr(s, n, 30);
+        h->delta = wrap29((int64_t)h->delta + fx_mulr(k, dis, 30));
     }
-    if (h->core.reacquire && fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 15)) h->core.reacquire = 0u;
+    if (fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 15)) *fl &= ~(uint32_t)IMUQ_HEADING_REACQUIRE;
 }
 
 uint32_t imuq_heading_update_q16(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t mag_ut,
                                  uint32_t dt_us)
 {
-    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED);
-    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED)) {
+    uint32_t fl = h->core.flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED | IMUQ_HEADING_REACQUIRE);
+    if (!phase_input(mag_ut) || !(f->core.flags & IMUQ_AHRS_FLAG_INITIALISED) ||
+        imuq_heading_core_stuck(&h->core, bits_hash(mag_ut))) {
         return imuq_heading_core_skip(&h->core, dt_us);
     }
     {
@@ -193,12 +219,14 @@ uint32_t imuq_heading_update_q16(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f
         phase_field(h, f, mag_ut, dt, e);
         {
             const int32_t dis = disagreement(h, e);
-            const unsigned act = phase_test(h, f, dis, dt, &fl);
-            phase_learn(h, act, dt);
-            phase_correct(h, dis, dt, fl);
+            const int32_t psi = wrap29((int64_t)dis + h->delta);
+            const unsigned act = phase_test(h, f, dis, psi, dt, &fl);
+            phase_learn(h, act, psi, dt);
+            phase_correct(h, dis, dt, &fl);
         }
     }
-    return h->core.flags = fl;
+    h->core.flags = (uint16_t)fl;
+    return fl & IMUQ_HEADING_PUBLIC;
 }
 
 void imuq_heading_get_quat_q30_q16(const imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t r[4])
@@ -224,10 +252,7 @@ imuq_quat_q16_t imuq_heading_get_quat_q16(const imuq_heading_q16_t *h, const imu
     return r;
 }
 
-imuq_q16_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h)
-{
-    return (imuq_q16_t)fx_rshift64(imuq_atan2_q30(h->cs[1], h->cs[0]), 13);
-}
+imuq_q16_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h) { return fx_round32(h->delta, 13); }
 
 imuq_vec3_q16_t imuq_heading_get_field_q16(const imuq_heading_q16_t *h)
 {
@@ -238,7 +263,7 @@ imuq_vec3_q16_t imuq_heading_get_field_q16(const imuq_heading_q16_t *h)
     return v;
 }
 
-uint32_t imuq_heading_get_flags_q16(const imuq_heading_q16_t *h) { return h->core.flags; }
+uint32_t imuq_heading_get_flags_q16(const imuq_heading_q16_t *h) { return h->core.flags & IMUQ_HEADING_PUBLIC; }
 
 size_t imuq_heading_state_size_q16(void) { return sizeof(imuq_heading_q16_t); }
 
@@ -250,7 +275,7 @@ static void run_out(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, size_t i, u
         out_q16[4 * i] = q.w; out_q16[4 * i + 1] = q.x; out_q16[4 * i + 2] = q.y; out_q16[4 * i + 3] = q.z;
     }
     if (out_flags) out_flags[i] = fl;
-    if (out_hflags) out_hflags[i] = h->core.flags;
+    if (out_hflags) out_hflags[i] = h->core.flags & IMUQ_HEADING_PUBLIC;
 }
 
 static uint32_t run_mag(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, const int32_t *mag, const uint8_t *mag_ok,

@@ -19,15 +19,19 @@ extern "C" {
  * - disturbance: the field's norm and dip (low-passed over current_tau_us) are compared with a reference learnt
  *   online (over ref_tau_us, while undisturbed); a sample off by more than norm_tol_pct of the norm or dip_tol_mdeg
  *   of dip is rejected (IMUQ_HEADING_FLAG_DISTURBED) and delta is held: the heading is the gyro's meanwhile;
- * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm and dip stay constant while
- *   the body turns for new_field_us (the first field, for new_field_first_us);
+ * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm, dip and heading in the
+ *   6-axis earth frame stay constant (within the tolerances) while the body turns for new_field_us (the first
+ *   field, for new_field_first_us), and its norm is one the Earth can have (IMUQ_HEADING_FIELD_MIN_UT ..
+ *   IMUQ_HEADING_FIELD_MAX_UT): a field that turns with the body (stuck readings, a magnet on the board) or ten
+ *   times the Earth's is never taken for north;
  * - the heading test: once a field is accepted, a sample whose heading disagrees with delta by more than
- *   heading_tol_mdeg is disturbed too (the 6-axis heading drifts by the vertical bias, a fraction of a degree per
+ *   heading_tol_mdeg, or with the heading where its run within the tolerances began by more than half that, is
+ *   disturbed too (the 6-axis heading drifts by the vertical bias, a fraction of a degree per
  *   minute: a field that turns with the body, a magnet on the board, fails this test while its norm and dip may
  *   pass); the disturbance is never corrected towards, however long it lasts: only a new field accepted as above
  *   ends it;
- * - unusable samples (all zero, a component at or beyond IMUQ_HEADING_MAG_MAX_UT, non-finite) are skipped and
- *   flagged; without any magnetometer sample the attitude is the 6-axis filter's, bit for bit.
+ * - unusable samples (all zero, a component at or beyond IMUQ_HEADING_MAG_MAX_UT, non-finite, or the same bits
+ *   as the sample before IMUQ_HEADING_STUCK_REPEATS times in a row: a stuck sensor) are skipped and flagged; without any magnetometer sample the attitude is the 6-axis filter's, bit for bit.
  * The magnetometer arrives at its own rate (dt_us since the previous magnetometer sample). Method and
  * measurements: docs/FILTER.md. */
 
@@ -41,27 +45,36 @@ extern "C" {
 
 /** A magnetometer component at or beyond this (uT) is saturated (the Earth's field is 25-65 uT). */
 #define IMUQ_HEADING_MAG_MAX_UT 4096
+/** A sample with the bits of the one before, this many times in a row, is a stuck sensor's (rejected). */
+#define IMUQ_HEADING_STUCK_REPEATS 3
+/** A new field is accepted only with a norm from this (uT; the geomagnetic field is 22-67 uT at the surface) ... */
+#define IMUQ_HEADING_FIELD_MIN_UT 10
+/** ... to this (uT). */
+#define IMUQ_HEADING_FIELD_MAX_UT 200
 
 /** Integer bookkeeping of a heading state, part of both twins (touch only through the functions). */
 typedef struct {
-    uint32_t flags;          /**< flags of the last update (the state flags persist) */
     uint32_t und_us;         /**< us within the reference's tolerances in a row (saturates) */
     uint32_t cand_us;        /**< us turning with the candidate field constant (saturates) */
     uint32_t pend_us;        /**< us of skipped samples, added to the next used one's dt */
+    uint16_t flags;          /**< flags of the last update (the state flags persist) */
     uint16_t und_set_cs;     /**< settings' undisturbed_us, in 10 ms (rounded) */
     uint16_t new_cs;         /**< settings' new_field_us, in 10 ms */
     uint16_t new_first_cs;   /**< settings' new_field_first_us, in 10 ms */
     uint16_t start_n;        /**< fast start: samples used so far (0: over; the gain is at least 1 / n) */
     uint16_t dip_tol13;      /**< settings' dip_tol_mdeg, rad x 2^13 (rounded) */
     uint16_t hd_tol13;       /**< settings' heading_tol_mdeg, rad x 2^13 (rounded) */
+    int16_t cand_hd13;       /**< the candidate field's heading in the 6-axis earth frame, rad x 2^13 */
+    uint16_t last_hash;      /**< a hash of the last sample's bits (a stuck magnetometer repeats them) */
     uint8_t norm_tol_pct;    /**< settings' norm_tol_pct */
-    uint8_t reacquire;       /**< 1: a new field was accepted, the heading test waits until the heading agrees */
+    uint8_t repeats;         /**< samples in a row with the last one's bits (saturates) */
 } imuq_heading_core_t;
 
 /** Settings of the heading module, shared by both arithmetics; imuq_heading_settings_default() /
  * IMUQ_HEADING_SETTINGS_DEFAULT give the documented defaults; init clamps out-of-range values to the range given. */
 typedef struct {
-    uint32_t tau_mag_us;         /**< heading correction time constant [100 ms, 600 s] (9 s) */
+    uint32_t tau_mag_us;         /**< heading correction time constant [100 ms, 600 s] (9 s; the integer twin
+                                      keeps this and ref_tau_us as 2^32 / tau, rounded) */
     uint32_t current_tau_us;     /**< low-pass of the field's norm and dip [0, 10 s] (150 ms) */
     uint32_t ref_tau_us;         /**< reference norm and dip learnt over [1 s, 600 s] (20 s) */
     uint32_t norm_tol_pct;       /**< disturbed: norm off its reference by more than this % [1, 100] (10) */

@@ -19,6 +19,7 @@ typedef struct {
     float r_mag;              /**< 1 / tau_mag_us: the heading gain per us */
     float r_cur;              /**< 1 / current_tau_us (0: no low-pass) */
     float r_ref;              /**< 1 / ref_tau_us */
+    float delta;              /**< heading offset, rad (the angle of cs, kept beside it) */
     float turn;               /**< "turning" threshold, rad/s */
     float cs[2];              /**< cos, sin of delta / 2 */
     float nd[2];              /**< low-passed norm (uT) and dip (rad) of the field */

@@ -17,9 +17,10 @@ extern "C" {
  * heading_q16.c). */
 typedef struct {
     imuq_heading_core_t core; /**< integer bookkeeping shared with the float twin */
-    uint32_t r_mag;           /**< 2^40 / tau_mag_us: the heading gain per us */
     uint32_t r_cur;           /**< 2^40 / current_tau_us (0: no low-pass) */
-    uint32_t r_ref;           /**< 2^40 / ref_tau_us */
+    uint16_t r_mag;           /**< 2^32 / tau_mag_us: the heading gain per us */
+    uint16_t r_ref;           /**< 2^32 / ref_tau_us */
+    int32_t delta;            /**< heading offset, rad Q29 (the angle of cs, kept beside it) */
     int32_t turn25;           /**< "turning" threshold, rate25 */
     int32_t cs[2];            /**< cos, sin of delta / 2, Q30 */
     int32_t nd[2];            /**< low-passed norm (uT Q16) and dip (rad Q16) of the field */
