@@ -146,7 +146,7 @@ def run_fusion(tr: Trial) -> np.ndarray:
             return len(tr)
 
     settings = {"gain": 0.5, "gyroscope_range": 2000.0, "acceleration_rejection": 10.0,
-                "rejection_timeout": int(round(5.0 * rate))}
+                "rejection_timeout": 5.0}  # seconds in imufusion 1.3.3 (measured: bench/broad9.py docs)
     return competitors.run_fusion(_Rec(), "enu", settings, bias=True)  # type: ignore[arg-type]
 
 

@@ -26,7 +26,10 @@ bench-broad: $(BUILD)/libimuq.so $(BENCH_PY_STAMP)
 	@# all fourteen trials (../shared/data/broad-dev beside the checkout), cropped
 	@if [ -d ../shared/data/broad-dev ]; then \
 	  $(VPY) bench/broad.py --all14 --start crop --filters q16,f32,vqf --out $(BUILD)/bench/broad14-crop.md; \
-	else echo "bench-broad: no ../shared/data/broad-dev beside the checkout: the fourteen-trial table skipped"; fi
+	  $(VPY) bench/broad9.py --filters q16,f32,vqf9,vqf-offline,fusion9,fusion9-samples,madgwick-marg \
+	    --out $(BUILD)/bench/broad14-9axis.md; \
+	  $(VPY) bench/broad9.py --decimate 7 --filters q16,f32,vqf9 --out $(BUILD)/bench/broad14-9axis-41hz.md; \
+	else echo "bench-broad: no ../shared/data/broad-dev beside the checkout: the fourteen-trial tables skipped"; fi
 BENCH_TARGETS += bench-broad
 
 # host driver for callgrind: the library as the host links it (build/libimuq.a, -O2)

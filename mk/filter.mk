@@ -9,3 +9,9 @@ BENCH_TARGETS += bench-filter
 bench-filter-budget: $(BUILD)/libimuq.so $(VENV_STAMP)
 	$(VPY) bench/filter_budget.py
 BENCH_TARGETS += bench-filter-budget
+
+# heading: the 9-axis update (6-axis + a magnetometer sample every 10th) on the same targets (bench/heading_bench.c).
+.PHONY: bench-heading
+bench-heading: $(foreach t,m0 m4f m7 m33,$(BUILD)/bench/$(t)/heading_bench.elf) $(VENV_STAMP)
+	$(VPY) bench/run_heading_bench.py $(BUILD)
+BENCH_TARGETS += bench-heading
