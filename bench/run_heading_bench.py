@@ -24,11 +24,14 @@ def text_size(obj: Path) -> int:
 
 def main() -> int:
     build = Path(sys.argv[1])
+    only = sys.argv[2].split(",") if len(sys.argv) > 2 else None  # e.g. m0,m4f: a quicker run
     print(f"Executed instructions (Unicorn, -Os, default settings; {NS} consecutive updates of bench/motion_table.h"
           f" at 1 kHz, a magnetometer sample on every {MAG_EVERY}th: the Earth's field through the filter's attitude)"
           "; stack: the deepest, bytes below the caller's stack pointer")
     print(f"{'entry':38} {'target':6} {'mean':>6} {'min':>6} {'max':>6} {'mag mean':>8} {'mag max':>8} {'stack':>6}")
     for cpu, tag in TARGETS:
+        if only and tag not in only:
+            continue
         counts, stack = armcount.profile(str(build / f"bench/{tag}/heading_bench.elf"), cpu)
         overhead, mark_stack = counts[0], stack[0]
         for base, name in KINDS.items():

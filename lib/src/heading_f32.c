@@ -95,6 +95,13 @@ static unsigned phase_test(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, floa
     return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= h->turn * h->turn, dt, fl);
 }
 
+/* an angle (rad, |a| <= pi) in rad x 2^13, rounded to nearest */
+static int16_t q13(float a)
+{
+    const float x = a * 8192.0f;
+    return (int16_t)(x >= 0.0f ? x + 0.5f : x - 0.5f);
+}
+
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
 static void phase_learn(imuq_heading_f32_t *h, unsigned act, float psi, uint32_t dt)
 {
@@ -110,7 +117,7 @@ static void phase_learn(imuq_heading_f32_t *h, unsigned act, float psi, uint32_t
     if (act & IMUQ_HEADING_DO_RESTART) {
         h->cand[0] = h->nd[0];
         h->cand[1] = h->nd[1];
-        h->core.cand_hd13 = (int16_t)lrintf(psi * 8192.0f); /* |psi| <= pi: in range */
+        h->core.cand_hd13 = q13(psi);
     }
     if (act & IMUQ_HEADING_DO_TAKE) {
         h->ref[0] = h->cand[0];

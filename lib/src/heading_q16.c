@@ -75,29 +75,71 @@ static int phase_input(imuq_vec3_q16_t m)
     return m.x != 0 || m.y != 0 || m.z != 0;
 }
 
-/* phase_field: the field in the 6-axis earth frame (uT Q16), its norm and dip low-passed */
-static void phase_field(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t m, uint32_t dt,
-                        int32_t e[3])
+/* v turned by the unit quaternion q (Q2.30): v + w t + u x t with t = 2 u x v (u = q's vector part); uT Q16 */
+static void rotate30(const int32_t q[4], int32_t v[3])
 {
-    int32_t q[4], t[3];
-    const int32_t v[3] = {m.x, m.y, m.z};
+    int32_t t[3], r[3];
     int i;
-    imuq_ahrs_get_quat_q30_q16(f, q);
-    /* e = v + w t + u x t, t = 2 u x v (u = q's vector part) */
     for (i = 0; i < 3; i++) {
         const int j = (i + 1) % 3, k = (i + 2) % 3;
         t[i] = fx_sat32(fx_rshift64(fx_smul64(q[1 + j], v[k]) - fx_smul64(q[1 + k], v[j]), 29));
     }
     for (i = 0; i < 3; i++) {
         const int j = (i + 1) % 3, k = (i + 2) % 3;
-        e[i] = fx_sat32(v[i] + fx_rshift64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
+        r[i] = fx_sat32(v[i] + fx_rshift64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
                                            fx_smul64(q[1 + k], t[j]), 30));
     }
+    for (i = 0; i < 3; i++) v[i] = r[i];
+}
+
+/* sqrt(n) to 15 significant bits (relative error < 2^-15): n shifted below 2^32 by an even count, the 32-bit
+ * root (floor) shifted back */
+static uint32_t sqrt_fast(uint64_t n)
+{
+    unsigned s = 0;
+    while ((n >> s) > 0xFFFFFFFFu) s += 2u;
+    return fx_isqrt32((uint32_t)(n >> s)) << (s / 2u);
+}
+
+#define HALF_PI29 INT32_C(843314857) /* round(pi / 2 x 2^29) */
+
+/* atan2(y, x) in rad Q29, (-pi, pi], error < 6e-5 rad: the ratio of the smaller to the larger magnitude in Q16
+ * (both shifted below 2^16 first: one 32-bit division), then atan on [0, 1] by the odd polynomial of Abramowitz
+ * and Stegun 4.4.49 (error < 1e-5 rad); (0, 0) gives 0 */
+static int32_t atan2_29(int64_t y, int64_t x)
+{
+    static const int32_t c[5] = {1073597943, -354656388, 193424926, -91410863, 22371518}; /* Q30 */
+    uint64_t num = fx_uabs64(y), den = fx_uabs64(x);
+    const int swap = num > den;
+    int32_t t, t2, p, a;
+    int i;
+    if (swap) { const uint64_t m = num; num = den; den = m; }
+    if (den == 0u) return 0;
+    while (den > 0xFFFFu) { den >>= 1; num >>= 1; }
+    t = (int32_t)(((uint32_t)num << 16) / (uint32_t)den); /* Q16, 0 .. 65536 */
+    t2 = fx_mulr(t, t, 16);
+    p = c[4];
+    for (i = 3; i >= 0; i--) p = c[i] + fx_mulr(p, t2, 16);
+    a = fx_mulr(t, p, 17); /* Q29 */
+    if (swap) a = HALF_PI29 - a;
+    if (x < 0) a = (int32_t)(PI29 - a);
+    return y < 0 ? -a : a;
+}
+
+/* phase_field: the field in the 6-axis earth frame (uT Q16), its norm and dip low-passed */
+static void phase_field(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, imuq_vec3_q16_t m, uint32_t dt,
+                        int32_t e[3])
+{
+    e[0] = m.x;
+    e[1] = m.y;
+    e[2] = m.z;
+    rotate30(f->gyr.q, e); /* q_acc (x) q_gyr, applied as two turns (no product, no renormalisation) */
+    rotate30(f->acc, e);
     {
         const uint64_t h2 = fx_umul64(fx_uabs(e[0]), fx_uabs(e[0])) + fx_umul64(fx_uabs(e[1]), fx_uabs(e[1]));
-        const uint64_t hor = fx_isqrt64_round(h2);
-        const int32_t norm = (int32_t)fx_isqrt64_round(h2 + fx_umul64(fx_uabs(e[2]), fx_uabs(e[2])));
-        const int32_t dip = (int32_t)fx_rshift64(imuq_atan2_q30(-(int64_t)e[2], (int64_t)hor), 14);
+        const uint32_t hor = sqrt_fast(h2);
+        const int32_t norm = (int32_t)sqrt_fast(h2 + fx_umul64(fx_uabs(e[2]), fx_uabs(e[2])));
+        const int32_t dip = fx_round32(atan2_29(-(int64_t)e[2], (int64_t)hor), 13);
         if (h->nd[0] == 0) {
             h->nd[0] = norm;
             h->nd[1] = dip;
@@ -116,7 +158,7 @@ static int32_t disagreement(const imuq_heading_q16_t *h, const int32_t e[3])
     const int32_t cd = dot2(c, c, -s, s), sd = dot2(c, s, s, c); /* cos, sin delta, Q30 */
     const int64_t x = fx_rshift64(fx_smul64(cd, e[0]) - fx_smul64(sd, e[1]), 30);
     const int64_t y = fx_rshift64(fx_smul64(sd, e[0]) + fx_smul64(cd, e[1]), 30);
-    return (int32_t)fx_rshift64(imuq_atan2_q30(x, y), 1);
+    return atan2_29(x, y);
 }
 
 static int within(const int32_t nd[2], const int32_t r[2], uint32_t pct, int32_t dip_tol)
