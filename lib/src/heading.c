@@ -97,7 +97,9 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
         /* evidence for a new field only while the reference is rejected (else a disturbance that keeps the
          * norm and dip would be taken at once on the undisturbed time before it) */
         if (!(f & IMUQ_HEADING_FLAG_DISTURBED)) c->cand_us = 0u;
-        else if (turning) c->cand_us = add_sat(c->cand_us, dt);
+        else if (turning || !(f & IMUQ_HEADING_FLAG_VALID)) c->cand_us = add_sat(c->cand_us, dt);
+        /* (the first field needs no turning: there is nothing else to go by, and a body that never turns fast,
+         * a vehicle, a hovering drone, would never have a heading) */
         act |= IMUQ_HEADING_DO_CAND;
         if ((f & IMUQ_HEADING_FLAG_DISTURBED) &&
             (c->cand_us >= (uint32_t)c->new_cs * 10000u ||

@@ -21,7 +21,7 @@ extern "C" {
  *   of dip is rejected (IMUQ_HEADING_FLAG_DISTURBED) and delta is held: the heading is the gyro's meanwhile;
  * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm, dip and heading in the
  *   6-axis earth frame stay constant (within the tolerances) while the body turns for new_field_us (the first
- *   field, for new_field_first_us), and its norm is one the Earth can have (IMUQ_HEADING_FIELD_MIN_UT ..
+ *   field: constant for new_field_first_us, turning or not), and its norm is one the Earth can have (IMUQ_HEADING_FIELD_MIN_UT ..
  *   IMUQ_HEADING_FIELD_MAX_UT): a field that turns with the body (stuck readings, a magnet on the board) or ten
  *   times the Earth's is never taken for north;
  * - the heading test: once a field is accepted, a sample whose heading disagrees with delta by more than
