@@ -78,17 +78,6 @@ void imuq_ahrs_core_reset(imuq_ahrs_core_t *c, const imuq_ahrs_settings_t *s)
     c->avg_blocks = (uint16_t)(n < 1u ? 1u : (n > 65535u ? 65535u : n));
 }
 
-uint32_t imuq_ahrs_core_begin(const imuq_ahrs_core_t *c, uint32_t *dt_us)
-{
-    uint32_t fl = c->flags & IMUQ_AHRS_STATE_FLAGS;
-    if (*dt_us == 0) fl |= IMUQ_AHRS_FLAG_DT_ZERO;
-    if (*dt_us > c->dt_max_us) {
-        *dt_us = c->dt_max_us;
-        fl |= IMUQ_AHRS_FLAG_DT_CLAMPED;
-    }
-    return fl;
-}
-
 uint32_t imuq_ahrs_core_initialised(imuq_ahrs_core_t *c, uint32_t fl)
 {
     c->rest_time = 0;
@@ -125,24 +114,6 @@ uint32_t imuq_ahrs_core_saturated(imuq_ahrs_core_t *c, uint32_t fl)
 {
     c->recovery_left = c->recovery_us;
     return fl | IMUQ_AHRS_FLAG_GYRO_SATURATED | (c->recovery_us != 0 ? IMUQ_AHRS_FLAG_RECOVERING : 0u);
-}
-
-int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int accel_ok)
-{
-    int end = 0;
-    c->sub_time = fx_add_upto(c->sub_time, dt_us, UINT32_MAX);
-    c->sub_n++;
-    if (accel_ok) c->sub_na++;
-    c->sub_flags = (uint16_t)(c->sub_flags | (fl & 0xFFFFu));
-    c->est_n++;
-    if (c->sub_time >= c->sub_us || c->sub_n >= IMUQ_AHRS_SUB_MAX_SAMPLES) {
-        end = IMUQ_AHRS_END_SUB;
-        c->est_time = fx_add_upto(c->est_time, c->sub_time, UINT32_MAX);
-        if (c->est_time >= c->est_us || c->est_n + IMUQ_AHRS_SUB_MAX_SAMPLES > IMUQ_AHRS_EST_MAX_SAMPLES) {
-            end |= IMUQ_AHRS_END_EST;
-        }
-    }
-    return end;
 }
 
 void imuq_ahrs_core_latch(imuq_ahrs_core_t *c, int end, uint32_t bfl)
@@ -201,13 +172,6 @@ void imuq_ahrs_core_cal_start(imuq_ahrs_core_t *c)
     c->cal_n = 0;
     c->flags |= IMUQ_AHRS_FLAG_CALIBRATING;
     c->rest_seed = 1;
-}
-
-int imuq_ahrs_core_cal_take(imuq_ahrs_core_t *c, uint32_t fl)
-{
-    if (!(fl & IMUQ_AHRS_FLAG_CALIBRATING) || c->cal_n >= IMUQ_AHRS_CAL_MAX_SAMPLES) return 0;
-    c->cal_n++;
-    return 1;
 }
 
 int32_t imuq_ahrs_core_cal_finish(imuq_ahrs_core_t *c)

@@ -3,6 +3,7 @@
 #define IMUQ_AHRS_CORE_H
 
 #include "imuq/ahrs.h"
+#include "fixed.h"
 
 /* A phase of either twin, out of line (GCC): each reads as the update's step in a profile, costs one call, and
  * has its own stack frame, so the update's stack is the deepest phase's, not their sum. */
@@ -23,9 +24,20 @@
 void imuq_ahrs_settings_clamp(imuq_ahrs_settings_t *s);
 /* Reset the bookkeeping: flags 0, timers 0; takes the integer settings it needs from *s (clamped). */
 void imuq_ahrs_core_reset(imuq_ahrs_core_t *c, const imuq_ahrs_settings_t *s);
+/* The per-sample bookkeeping (begin, tick, cal_take) is inline here: each twin calls it once per sample, from
+ * one or two places, and a call costs as much as the work. */
 /* Start of an update: the state flags of the last sample, DT_ZERO / DT_CLAMPED; *dt_us is clamped in place.
  * Returns the flag word for this sample. */
-uint32_t imuq_ahrs_core_begin(const imuq_ahrs_core_t *c, uint32_t *dt_us);
+static inline uint32_t imuq_ahrs_core_begin(const imuq_ahrs_core_t *c, uint32_t *dt_us)
+{
+    uint32_t fl = c->flags & IMUQ_AHRS_STATE_FLAGS;
+    if (*dt_us == 0) fl |= IMUQ_AHRS_FLAG_DT_ZERO;
+    if (*dt_us > c->dt_max_us) {
+        *dt_us = c->dt_max_us;
+        fl |= IMUQ_AHRS_FLAG_DT_CLAMPED;
+    }
+    return fl;
+}
 /* The filter was initialised by this sample: the start-up period (tau_acc_us, set by reset) begins. */
 uint32_t imuq_ahrs_core_initialised(imuq_ahrs_core_t *c, uint32_t fl);
 /* Start-up averaging, once per inclination block: the first tau_rest_us of blocks (at least one) set the
@@ -49,7 +61,23 @@ uint32_t imuq_ahrs_core_saturated(imuq_ahrs_core_t *c, uint32_t fl);
 #define IMUQ_AHRS_EST_MAX_SAMPLES 2048u
 #define IMUQ_AHRS_END_SUB 1
 #define IMUQ_AHRS_END_EST 2
-int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int accel_ok);
+static inline int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int accel_ok)
+{
+    int end = 0;
+    c->sub_time = fx_add_upto(c->sub_time, dt_us, UINT32_MAX);
+    c->sub_n++;
+    if (accel_ok) c->sub_na++;
+    c->sub_flags = (uint16_t)(c->sub_flags | (fl & 0xFFFFu));
+    c->est_n++;
+    if (c->sub_time >= c->sub_us || c->sub_n >= IMUQ_AHRS_SUB_MAX_SAMPLES) {
+        end = IMUQ_AHRS_END_SUB;
+        c->est_time = fx_add_upto(c->est_time, c->sub_time, UINT32_MAX);
+        if (c->est_time >= c->est_us || c->est_n + IMUQ_AHRS_SUB_MAX_SAMPLES > IMUQ_AHRS_EST_MAX_SAMPLES) {
+            end |= IMUQ_AHRS_END_EST;
+        }
+    }
+    return end;
+}
 /* The deferred block work: at a block's end the twin runs its rest step, latches its sums and calls this with
  * the block flags bfl: the inclination steps are then due at the next updates (incl_pend), the estimator's steps at
  * the updates after it, one per update (est_stage 1, 2, ...), each before the next block needs it (a twin
@@ -79,7 +107,12 @@ uint32_t imuq_ahrs_core_end(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, in
 /* Calibration bookkeeping: start (sets CALIBRATING), take one sample (returns 1 if it is to be accumulated),
  * finish (clears CALIBRATING; returns the sample count or IMUQ_AHRS_CAL_NOT_STARTED / _TOO_FEW). */
 void imuq_ahrs_core_cal_start(imuq_ahrs_core_t *c);
-int imuq_ahrs_core_cal_take(imuq_ahrs_core_t *c, uint32_t fl);
+static inline int imuq_ahrs_core_cal_take(imuq_ahrs_core_t *c, uint32_t fl)
+{
+    if (!(fl & IMUQ_AHRS_FLAG_CALIBRATING) || c->cal_n >= IMUQ_AHRS_CAL_MAX_SAMPLES) return 0;
+    c->cal_n++;
+    return 1;
+}
 int32_t imuq_ahrs_core_cal_finish(imuq_ahrs_core_t *c);
 
 #endif

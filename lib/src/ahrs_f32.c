@@ -3,6 +3,7 @@
 #include "imuq/quat_f32.h"
 #include "ahrs_core.h"
 #include "fixed.h"
+#include "f32_internal.h"
 #include <math.h>
 
 #define SQRT2F 1.41421356f
@@ -17,13 +18,6 @@ static const unsigned char PIDX[6][6] = {{0, 1, 2, 0, 0, 0}, {1, 3, 4, 0, 0, 0},
 
 static float clampf(float v, float lo, float hi) { return !(v >= lo) ? lo : (v > hi ? hi : v); }
 static float sq(float v) { return v * v; }
-static float kahan(float sum, float inc, float *c)
-{
-    float y = inc - *c;
-    float t = sum + y;
-    *c = (t - sum) - y;
-    return t;
-}
 /* State-variable low-pass (2nd order, damping 1/sqrt 2: Butterworth-like): v += k (x - y) - sqrt2 k v; y += k v */
 static void svf(float *v, float *y, float x, float k)
 {
@@ -44,7 +38,7 @@ static void rot_f32(imuq_quat_f32_t q, float r[9])
 static float rinv_of(const float v[3])
 {
     float n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    return n2 >= 0.25f ? 1.0f / sqrtf(n2) : 0.0f; /* as ahrs_q16.c: only for |v| >= 1/2 g */
+    return n2 >= 0.25f ? 1.0f / IMUQ_SQRTF(n2) : 0.0f; /* as ahrs_q16.c: only for |v| >= 1/2 g */
 }
 
 static void sums_reset_sub(imuq_ahrs_f32_t *f)
@@ -68,6 +62,8 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
     imuq_ahrs_settings_clamp(&s);
     imuq_ahrs_core_reset(&f->core, &s);
     f->gyro_fs = imuq_gyro_to_rads_f32(32767, s.gyro_range);
+    f->gyro_k = imuq_gyro_to_rads_f32(1, s.gyro_range); /* the conversion's factor itself (1 x it, exact) */
+    f->accel_k = 1.0f / (float)imuq_accel_lsb_per_g(s.accel_range); /* a power of 2: exact */
     f->w_acc = SQRT2F / ((float)s.tau_acc_us * 1e-6f);
     f->w_rest = SQRT2F / ((float)s.tau_rest_us * 1e-6f);
     f->w_mot = f->w_acc;
@@ -80,7 +76,7 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
     sr = (float)s.bias_sigma_rest_mdps * 1e-3f * DEG2RAD;
     sw = (float)s.bias_walk_mdps * 1e-3f * DEG2RAD;
     f->pb0 = f->sb0 * f->sb0;
-    f->w_l = SQRT2F * sqrtf(f->sb0 / ((float)IMUQ_AHRS_MOTION_TIME_US * 1e-6f));
+    f->w_l = SQRT2F * IMUQ_SQRTF(f->sb0 / ((float)IMUQ_AHRS_MOTION_TIME_US * 1e-6f));
     f->ps0 = sq((float)s.scale_sigma_init_ppm * 1e-6f);
     f->vb = sw * sw * 0.01f;
     f->vs = sq((float)s.scale_walk_ppm * 1e-6f) * 0.01f;
@@ -119,12 +115,12 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
 static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a[3])
 {
     const imuq_quat_f32_t id = {1.0f, 0.0f, 0.0f, 0.0f};
-    float n = sqrtf(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), r;
+    float n = IMUQ_SQRTF(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), r;
     imuq_quat_f32_t q;
     int i;
     q.w = n + a[2]; q.x = a[1]; q.y = -a[0]; q.z = 0.0f;
     if (q.w <= 0.0f && q.x == 0.0f && q.y == 0.0f) { q.w = 0.0f; q.x = 1.0f; } /* upside down: 180 deg about x */
-    r = 1.0f / sqrtf(q.w * q.w + q.x * q.x + q.y * q.y);
+    r = 1.0f / IMUQ_SQRTF(q.w * q.w + q.x * q.x + q.y * q.y);
     q.w *= r; q.x *= r; q.y *= r;
     f->acc = q;
     imuq_integrate_init_f32(&f->gyr, id);
@@ -144,35 +140,44 @@ static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a
 static void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
 {
     imuq_vec3_f32_t w;
-    float r[3];
-    int i;
-    for (i = 0; i < 3; i++) {
-        float ui = g[i] - f->x[i];
-        r[i] = (1.0f + f->x[3 + i]) * ui;
-        u[i] = clampf(ui, -U_MAX, U_MAX);
+    float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
+    w.x = (1.0f + f->x[3]) * u0;
+    w.y = (1.0f + f->x[4]) * u1;
+    w.z = (1.0f + f->x[5]) * u2;
+    u[0] = clampf(u0, -U_MAX, U_MAX);
+    u[1] = clampf(u1, -U_MAX, U_MAX);
+    u[2] = clampf(u2, -U_MAX, U_MAX);
+    /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
+     * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
+    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
+    while (dt_us > 0) {
+        uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
+        imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
+        dt_us -= st;
     }
-    w.x = r[0]; w.y = r[1]; w.z = r[2];
-    imuq_integrate_step_f32(&f->gyr, w, dt_us);
 }
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
  * deviation from the rest low-passes (inclination block); R_gyr and R_gyr diag(u) (estimator block). */
-static void phase_accumulate(imuq_ahrs_f32_t *f, const float rg[9], const float g[3], const float a[3],
-                             int accel_ok, const float u[3])
+/* one row i of R_gyr (r0 r1 r2) into the sums; written out, row by row (-Os keeps loops, and their index
+ * arithmetic costs as much as the sums) */
+#define ACC_ROW(i, r0, r1, r2) do { \
+        f->gsum[3 * (i)] += (r0); f->gsum[3 * (i) + 1] += (r1); f->gsum[3 * (i) + 2] += (r2); \
+        f->usum[3 * (i)] += (r0) * u0; f->usum[3 * (i) + 1] += (r1) * u1; f->usum[3 * (i) + 2] += (r2) * u2; \
+        if (accel_ok) f->ai_sum[i] += (r0) * a0 + (r1) * a1 + (r2) * a2; \
+    } while (0)
+static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
+                             const float u[3])
 {
-    int i, j;
-    for (i = 0; i < 3; i++) {
-        f->g_sum[i] += g[i];
-        if (accel_ok) {
-            f->ai_sum[i] += rg[3 * i] * a[0] + rg[3 * i + 1] * a[1] + rg[3 * i + 2] * a[2];
-            f->a_sum[i] += a[i];
-        }
-        for (j = 0; j < 3; j++) {
-            f->gsum[3 * i + j] += rg[3 * i + j];
-            f->usum[3 * i + j] += rg[3 * i + j] * u[j];
-        }
-    }
+    const float w = f->gyr.q.w, x = f->gyr.q.x, y = f->gyr.q.y, z = f->gyr.q.z; /* R(q_gyr) as rot_f32 */
+    const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
+    f->g_sum[0] += g[0]; f->g_sum[1] += g[1]; f->g_sum[2] += g[2];
+    if (accel_ok) { f->a_sum[0] += a0; f->a_sum[1] += a1; f->a_sum[2] += a2; }
+    ACC_ROW(0, 1.0f - 2.0f * (y * y + z * z), 2.0f * (x * y - w * z), 2.0f * (x * z + w * y));
+    ACC_ROW(1, 2.0f * (x * y + w * z), 1.0f - 2.0f * (x * x + z * z), 2.0f * (y * z - w * x));
+    ACC_ROW(2, 2.0f * (x * z - w * y), 2.0f * (y * z + w * x), 1.0f - 2.0f * (x * x + y * y));
 }
+#undef ACC_ROW
 
 /* Rest (per inclination block): the low-passes follow the block's means (first order, rest_filter_us), the
  * mean squares the squared deviation of the block's mean from them (motion of frequencies above the block rate
@@ -257,7 +262,7 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
             continue;
         }
         f->lp_v[i] += k * (ai[i] - f->lp_y[i]) - SQRT2F * k * f->lp_v[i];
-        f->lp_y[i] = kahan(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
+        f->lp_y[i] = imuq_kahan_f32(f->lp_y[i], k * f->lp_v[i], &f->lp_c[i]);
     }
 }
 
@@ -268,7 +273,7 @@ static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
     float sn;
     s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
     if (s.w <= 1e-6f && fabsf(s.x) + fabsf(s.y) + fabsf(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
-    sn = 1.0f / sqrtf(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
+    sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
     s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
     f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
 }
@@ -285,7 +290,7 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
     if (r == 0.0f) { /* |y| < 1/2 g: exactly */
         float n2 = f->lp_y[0] * f->lp_y[0] + f->lp_y[1] * f->lp_y[1] + f->lp_y[2] * f->lp_y[2];
         if (!(n2 > 1.0f / 1024.0f)) return; /* |y| <= 1/32 g: no direction */
-        r = 1.0f / sqrtf(n2);
+        r = 1.0f / IMUQ_SQRTF(n2);
     }
     for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
     dot = n[0] * z[0] + n[1] * z[1] + n[2] * z[2];
@@ -446,7 +451,7 @@ PHASE void adapt_rate(imuq_ahrs_f32_t *f)
     float sh2 = f->sc_s, w = f->w_rest;
     if (f->ms_l > 0.0f) {
         float x = sh2 > 0.0f ? sh2 / (f->pb0 * f->ms_l) : 0.0f; /* normalised, as ahrs_q16.c */
-        w = f->w_l * sqrtf(sqrtf(x < 4294967296.0f ? x : 4294967296.0f));
+        w = f->w_l * IMUQ_SQRTF(IMUQ_SQRTF(x < 4294967296.0f ? x : 4294967296.0f));
     }
     if (w < f->w_acc) w = f->w_acc;
     f->w_mot = w < f->w_rest ? w : f->w_rest;
@@ -500,18 +505,24 @@ PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
     return fl;
 }
 
-/* The update: per sample the strapdown and the sums, per block end the rest step and the latch, and one deferred
- * step of the latched blocks' work per update otherwise. g rad/s (finite, clipped), a in g (accel_ok: usable). */
+/* One sample as the update takes it: g rad/s (finite, clipped), a in g (accel_ok: usable), sat: a gyro axis at its
+ * full scale; end: the blocks that ended with it (imuq_ahrs_core_tick), or -1 when the update is complete. Passed
+ * by address: one pointer instead of eight arguments. */
+typedef struct {
+    float g[3], a[3];
+    int accel_ok, sat, end;
+} sample_f32_t;
+
 /* The per-sample part (its arrays in its own frame, off the deferred steps' stack), as ahrs_q16.c: returns the
- * flags and in *end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
-PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
-                           uint32_t dt_us, uint32_t fl, int *end)
+ * flags and in s->end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
+PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
-    float rg[9], u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    int i;
-    *end = -1;
+    const float *g = s->g, *a = s->a;
+    float u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    int i, accel_ok = s->accel_ok;
+    s->end = -1;
     if (accel_ok && a2 < 1.0f / 256.0f) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
-    if (sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
+    if (s->sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
     else {
         if (a2 < 0.81f || a2 > 1.21f) fl |= IMUQ_AHRS_FLAG_ACCEL_MOVING;
@@ -525,85 +536,80 @@ PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, const float g[3], const float a[
         if (accel_ok) {
             phase_initialise(f, g, a);
             fl = imuq_ahrs_core_initialised(&f->core, fl);
-            return imuq_ahrs_core_end(&f->core, fl, 0, sat);
+            return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
         phase_strapdown(f, g, dt_us, u); /* before the first usable accelerometer sample: the gyro alone */
-        return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+        return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     }
-    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, sat);
+    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     phase_strapdown(f, g, dt_us, u);
-    rot_f32(f->gyr.q, rg);
-    phase_accumulate(f, rg, g, a, accel_ok, u);
-    *end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    phase_accumulate(f, g, a, accel_ok, u);
+    s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
 }
 
 /* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
-static uint32_t update(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok, int sat,
-                       uint32_t dt_us, uint32_t fl)
+static inline uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
-    int end;
-    fl = phase_sample(f, g, a, accel_ok, sat, dt_us, fl, &end);
-    if (end < 0) return fl;
-    fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
-    return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+    fl = phase_sample(f, s, dt_us, fl);
+    if (s->end < 0) return fl;
+    fl = (s->end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, s->end) : phase_step(f, fl);
+    return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
 }
 
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
- * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 1 (saturated) | 2 (accelerometer
- * usable) | 4 (gyro not finite: the sample is ignored) */
-PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, float g[3], float a[3])
+ * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 0 when the gyro is not finite (the
+ * sample is ignored), else 1 */
+PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, sample_f32_t *s)
 {
-    float fs = f->gyro_fs;
+    float fs = f->gyro_fs, *g = s->g;
     int sat = 0, accel_ok, i;
-    if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return 4;
+    if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return 0;
     g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
     for (i = 0; i < 3; i++) {
         if (g[i] >= fs) { g[i] = fs; sat = 1; }
         if (g[i] <= -fs) { g[i] = -fs; sat = 1; }
     }
     accel_ok = fabsf(accel.x) < 1e6f && fabsf(accel.y) < 1e6f && fabsf(accel.z) < 1e6f;
-    a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
-    a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
-    a[2] = accel_ok ? clampf(accel.z, -16.0f, 16.0f) : 0.0f;
-    return sat | (accel_ok << 1);
+    s->a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
+    s->a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
+    s->a[2] = accel_ok ? clampf(accel.z, -16.0f, 16.0f) : 0.0f;
+    s->sat = sat;
+    s->accel_ok = accel_ok;
+    return 1;
 }
 
 uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
 {
-    float g[3], a[3];
-    int in = si_input(f, gyro, accel, g, a);
+    sample_f32_t s;
+    int ok = si_input(f, gyro, accel, &s);
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    if (in & 4) return f->core.flags = fl | IMUQ_AHRS_FLAG_BAD_INPUT;
-    if (!(in & 2)) fl |= IMUQ_AHRS_FLAG_BAD_INPUT;
-    return update(f, g, a, (in >> 1) & 1, in & 1, dt_us, fl);
+    if (!ok) return f->core.flags = fl | IMUQ_AHRS_FLAG_BAD_INPUT;
+    if (!s.accel_ok) fl |= IMUQ_AHRS_FLAG_BAD_INPUT;
+    return update(f, &s, dt_us, fl);
 }
 
-/* counts -> rad/s and g (in its own frame); returns 1 (saturated gyro) | 2 (usable accelerometer) */
-PHASE int raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, float g[3], float a[3])
+/* counts -> rad/s and g; an axis is at full scale when count + 32766 (as uint16) is above 65532 (+-32767 and
+ * -32768) */
+static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f32_t *s)
 {
-    imuq_gyro_range_t gr = (imuq_gyro_range_t)f->core.gyro_range;
-    float lsb = 1.0f / (float)imuq_accel_lsb_per_g((imuq_accel_range_t)f->core.accel_range); /* a power of 2 */
-    int sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
-              raw->gz <= -32767;
-    int accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
-                   raw->az < 32767 && raw->az > -32767;
-    g[0] = imuq_gyro_to_rads_f32(raw->gx, gr);
-    g[1] = imuq_gyro_to_rads_f32(raw->gy, gr);
-    g[2] = imuq_gyro_to_rads_f32(raw->gz, gr);
-    a[0] = (float)raw->ax * lsb; a[1] = (float)raw->ay * lsb; a[2] = (float)raw->az * lsb;
-    return sat | (accel_ok << 1);
+    float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
+    s->sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
+             raw->gz <= -32767;
+    s->accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
+                  raw->az < 32767 && raw->az > -32767;
+    s->g[0] = (float)raw->gx * gk; s->g[1] = (float)raw->gy * gk; s->g[2] = (float)raw->gz * gk;
+    s->a[0] = (float)raw->ax * lsb; s->a[1] = (float)raw->ay * lsb; s->a[2] = (float)raw->az * lsb;
 }
 
 uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    float g[3], a[3];
-    int in;
+    sample_f32_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    in = raw_input(f, &raw, g, a);
-    return update(f, g, a, in >> 1, in & 1, dt_us, fl);
+    raw_input(f, &raw, &s);
+    return update(f, &s, dt_us, fl);
 }
 
 imuq_quat_f32_t imuq_ahrs_get_quat_f32(const imuq_ahrs_f32_t *f)

@@ -2,6 +2,7 @@
 #include "imuq/quat_f32.h"
 
 #include <math.h>
+#include "f32_internal.h"
 
 #define IMUQ_PI_F 3.14159265358979f
 
@@ -28,12 +29,12 @@ imuq_quat_f32_t imuq_quat_mul_f32(imuq_quat_f32_t a, imuq_quat_f32_t b)
 }
 
 float imuq_quat_dot_f32(imuq_quat_f32_t a, imuq_quat_f32_t b) { return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z; }
-float imuq_quat_norm_f32(imuq_quat_f32_t q) { return sqrtf(imuq_quat_dot_f32(q, q)); }
+float imuq_quat_norm_f32(imuq_quat_f32_t q) { return IMUQ_SQRTF(imuq_quat_dot_f32(q, q)); }
 
 imuq_quat_f32_t imuq_quat_normalize_f32(imuq_quat_f32_t q)
 {
     const float n2 = imuq_quat_dot_f32(q, q);
-    if (n2 > 1e-30f && n2 < 1e30f) return imuq_quat_scale_f32(q, 1.0f / sqrtf(n2));
+    if (n2 > 1e-30f && n2 < 1e30f) return imuq_quat_scale_f32(q, 1.0f / IMUQ_SQRTF(n2));
     /* tiny (squares underflow) or huge (squares overflow): rescale by the largest component first */
     float m = fabsf(q.w);
     if (fabsf(q.x) > m) m = fabsf(q.x);
@@ -108,7 +109,7 @@ imuq_vec3_f32_t imuq_quat_to_euler_f32(imuq_quat_f32_t q)
     const float ra = 2.0f * (w * x + y * z), rb = w * w - x * x - y * y + z * z;
     const float ya = 2.0f * (w * z + x * y), yb = w * w + x * x - y * y - z * z;
     const float sp = 2.0f * (w * y - x * z), n2 = w * w + x * x + y * y + z * z;
-    const float hyp = sqrtf(ra * ra + rb * rb); /* cos(pitch) |q|^2 */
+    const float hyp = IMUQ_SQRTF(ra * ra + rb * rb); /* cos(pitch) |q|^2 */
     imuq_vec3_f32_t e;
     e.y = atan2f(sp, hyp);
     if (hyp < n2 * 2.44140625e-4f) { /* gimbal lock (cos pitch < 2^-12): roll := 0, yaw = 2 atan2(z, w) */

@@ -19,6 +19,8 @@ typedef struct {
     imuq_ahrs_core_t core;        /**< integer bookkeeping shared with the Q16 twin */
     /* derived constants */
     float gyro_fs;                /**< rad/s: SI saturation threshold */
+    float gyro_k;                 /**< rad/s per gyro count (imuq_gyro_to_rads_f32's factor) */
+    float accel_k;                /**< g per accelerometer count (1 / LSB per g) */
     float w_acc;                  /**< inclination low-pass natural frequency sqrt2 / tau_acc, rad/s */
     float w_rest;                 /**< ... sqrt2 / tau_rest, rad/s */
     float w_mot;                  /**< ... in motion now (phase_adapt: between w_acc and w_rest) */
