@@ -483,13 +483,11 @@ PHASE uint32_t phase_step(imuq_ahrs_f32_t *f, uint32_t fl)
     return fl;
 }
 
-/* A block's end: what is still due of the latched blocks first (only at low sample rates), the rest step, then
- * the block's sums latched for its deferred steps. */
-PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end)
+/* A block's end: the rest step, then the block's sums latched for its deferred steps (bfl: the block's flags,
+ * taken before what was still due of the latched blocks ran). */
+PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end, uint32_t bfl)
 {
-    uint32_t bfl = fl | f->core.sub_flags;
     int i;
-    while (f->core.incl_pend || ((end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
     fl = phase_rest(f, fl);
     bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
     for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
@@ -548,12 +546,19 @@ PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us,
     return fl;
 }
 
-/* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
-static inline uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+/* The update, as ahrs_q16.c: the per-sample phases, then at a block's end what is still due of the latched
+ * blocks (low sample rates only), the rest step and the latch, else one deferred step. */
+static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     fl = phase_sample(f, s, dt_us, fl);
     if (s->end < 0) return fl;
-    fl = (s->end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, s->end) : phase_step(f, fl);
+    if (s->end & IMUQ_AHRS_END_SUB) {
+        uint32_t bfl = fl | f->core.sub_flags;
+        while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
+        fl = phase_block_end(f, fl, s->end, bfl);
+    } else {
+        fl = phase_step(f, fl);
+    }
     return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
 }
 

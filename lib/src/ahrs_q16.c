@@ -372,30 +372,40 @@ BLOCK uint32_t ms_step(uint32_t ms, uint32_t x, fac_t k)
     return r < 0 ? 0u : (r > 0xFFFFFFFF ? 0xFFFFFFFFu : (uint32_t)r);
 }
 
+/* One sample as the update takes it (in the entry's frame; the phases take its address): g rate25 (clipped), a
+ * Q16 g (clamped; accel_ok: usable), sat: a gyro axis at its full scale; w the corrected rate and u10 the
+ * regressor's rate (phase_strapdown); end: the blocks that ended with it (imuq_ahrs_core_tick), or -1 when the
+ * update is complete (initialisation, dt = 0). */
+typedef struct {
+    int32_t g[3], a[3], u10[3];
+    imuq_rate25_t w;
+    int accel_ok, sat, end;
+} sample_q16_t;
+
 /* Strapdown (per sample): the corrected rate (1 + scale) (gyro - bias) integrated into q_gyr; u10 = gyro - bias
  * in Q10 (clamped to +-32 rad/s) for the regressor. */
-PHASE void phase_strapdown(imuq_ahrs_q16_t *f, const int32_t g[3], uint32_t dt_us, int32_t u10[3])
+PHASE void phase_strapdown(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us)
 {
-    imuq_rate25_t w;
     int32_t r[3];
     int i;
     for (i = 0; i < 3; i++) {
-        int32_t u = sat_sub_inline(g[i], f->b25[i]);
+        int32_t u = sat_sub_inline(s->g[i], f->b25[i]);
         r[i] = sat_add_inline(u, fx_mulr(u, f->k30[i], 30));
-        u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
+        s->u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
     }
-    w.x = r[0]; w.y = r[1]; w.z = r[2];
-    imuq_integrate_step_q16(&f->gyr, w, dt_us);
+    s->w.x = r[0]; s->w.y = r[1]; s->w.z = r[2];
+    imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
 }
 
 /* Sums (per sample), 16x16 products: R_gyr a (Q15 x Q11 = Q26: |a| < 27.8 g), gyro, accelerometer and their
  * squared deviations from the rest low-passes; R_gyr and R_gyr diag(u) (Q15 x Q10 -> Q14). The per-sample
  * roundings are to nearest with ties up (fx_round_up32: branch-free), the block-level ones ties away from zero. */
-PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t rg[9], const int32_t g[3], const int32_t a[3],
-                            int accel_ok, const int32_t u10[3])
+PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok,
+                            const int32_t u10[3])
 {
-    int32_t a11[3];
+    int32_t a11[3], rg[9];
     int i, j;
+    rot_q15(f->gyr.q, rg);
     for (i = 0; i < 3; i++) a11[i] = clamp32(fx_round_up32(a[i], 5), -32767, 32767);
     for (i = 0; i < 3; i++) {
         f->g_sum[i] += fx_round_up32(g[i], 6); /* rate25 -> Q19: 64 samples fit int32 */
@@ -820,12 +830,11 @@ PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
     return fl;
 }
 
-/* A block's end, as ahrs_f32.c: what is still due first (low sample rates only), the rest step, the latch. */
-PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
+/* A block's end, as ahrs_f32.c: the rest step, the latch (bfl: the flags of the block, taken before what was still
+ * due of the latched blocks ran). */
+PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end, uint32_t bfl)
 {
-    uint32_t bfl = fl | f->core.sub_flags;
     int i;
-    while (f->core.incl_pend || ((end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
     fl = phase_rest(f, fl);
     bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
     for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
@@ -841,19 +850,18 @@ PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
     return fl;
 }
 
-/* The update: per sample the strapdown and the sums, per block end the rest step and the latch, one deferred
- * step of the latched blocks' work per update otherwise. g rate25 (clipped), a Q16 g (clamped; accel_ok). */
-/* The per-sample part (its arrays in its own frame, off the deferred steps' stack): returns the flags and in *end
- * the blocks that ended (IMUQ_AHRS_END_*), or -1 when the update is complete (initialisation, dt = 0). */
-PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
-                            uint32_t dt_us, uint32_t fl, int *end)
+/* The per-sample part: flags, calibration, initialisation; then the strapdown and the sums (each in its own
+ * frame, side by side); returns the flags and sets s->end. */
+PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
 {
-    int32_t rg[9], u10[3], a2 = 0;
-    int i;
-    *end = -1;
+    const int32_t *g = s->g, *a = s->a;
+    int32_t a2 = 0;
+    int i, accel_ok = s->accel_ok;
+    s->end = -1;
     for (i = 0; i < 3; i++) { int32_t v = fx_round32(a[i], 6); a2 += v * v; } /* |a|^2, Q20 from Q10 (< 2^30) */
     if (accel_ok && a2 < 4096) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
-    if (sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
+    s->accel_ok = accel_ok;
+    if (s->sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
     else {
         if (a2 < 849347 || a2 > 1268777) fl |= IMUQ_AHRS_FLAG_ACCEL_MOVING; /* 0.9^2, 1.1^2 g^2 */
@@ -867,28 +875,33 @@ PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
         if (accel_ok) {
             phase_initialise(f, g, a);
             fl = imuq_ahrs_core_initialised(&f->core, fl);
-            return imuq_ahrs_core_end(&f->core, fl, 0, sat);
+            return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
-        phase_strapdown(f, g, dt_us, u10); /* before the first usable accelerometer sample: the gyro alone */
-        return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+        phase_strapdown(f, s, dt_us); /* before the first usable accelerometer sample: the gyro alone */
+        return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     }
-    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, sat);
-    phase_strapdown(f, g, dt_us, u10);
-    rot_q15(f->gyr.q, rg);
-    phase_accumulate(f, rg, g, a, accel_ok, u10);
-    *end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    phase_strapdown(f, s, dt_us);
+    phase_accumulate(f, g, a, accel_ok, s->u10);
+    s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
 }
 
-/* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
-static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
-                       uint32_t dt_us, uint32_t fl)
+/* The update: the per-sample phases, then at a block's end what is still due of the latched blocks (low sample
+ * rates only), the rest step and the latch, else one deferred step; each phase called from here, so the stack is
+ * the deepest phase's. */
+static uint32_t update(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
 {
-    int end;
-    fl = phase_sample(f, g, a, accel_ok, sat, dt_us, fl, &end);
-    if (end < 0) return fl;
-    fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
-    return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+    fl = phase_sample(f, s, dt_us, fl);
+    if (s->end < 0) return fl;
+    if (s->end & IMUQ_AHRS_END_SUB) {
+        uint32_t bfl = fl | f->core.sub_flags;
+        while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
+        fl = phase_block_end(f, fl, s->end, bfl);
+    } else {
+        fl = phase_step(f, fl);
+    }
+    return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
 }
 
 /* The SI entry's input: the gyro clipped to the full scale of the settings' range (saturated), the accelerometer
@@ -908,38 +921,36 @@ static int clip_si(const imuq_ahrs_q16_t *f, int32_t g[3], int32_t a[3])
 uint32_t imuq_ahrs_update_q16(imuq_ahrs_q16_t *f, imuq_rate25_t gyro, imuq_vec3_q16_t accel, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    int32_t g[3], a[3];
-    int sat;
+    sample_q16_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
-    a[0] = accel.x; a[1] = accel.y; a[2] = accel.z;
-    sat = clip_si(f, g, a);
-    return update(f, g, a, 1, sat, dt_us, fl);
+    s.g[0] = gyro.x; s.g[1] = gyro.y; s.g[2] = gyro.z;
+    s.a[0] = accel.x; s.a[1] = accel.y; s.a[2] = accel.z;
+    s.sat = clip_si(f, s.g, s.a);
+    s.accel_ok = 1;
+    return update(f, &s, dt_us, fl);
 }
 
-/* counts -> rate25 and Q16 g (sensor.h); returns 1 (saturated gyro) | 2 (usable accelerometer) */
-PHASE int raw_input(const imuq_ahrs_q16_t *f, const imuq_raw_t *raw, int32_t g[3], int32_t a[3])
+/* counts -> rate25 and Q16 g (sensor.h) */
+PHASE void raw_input(const imuq_ahrs_q16_t *f, const imuq_raw_t *raw, sample_q16_t *s)
 {
     imuq_rate25_t r = imuq_gyro_raw_to_rate25(*raw, (imuq_gyro_range_t)f->core.gyro_range);
     imuq_vec3_q16_t av = imuq_accel_raw_to_g_q16(*raw, (imuq_accel_range_t)f->core.accel_range);
-    int sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
-              raw->gz <= -32767;
-    int accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
-                   raw->az < 32767 && raw->az > -32767;
-    g[0] = r.x; g[1] = r.y; g[2] = r.z;
-    a[0] = av.x; a[1] = av.y; a[2] = av.z;
-    if (sat) (void)clip_si(f, g, a); /* -32768 counts: clipped to the full scale as the SI entry does */
-    return sat | (accel_ok << 1);
+    s->sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
+             raw->gz <= -32767;
+    s->accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
+                  raw->az < 32767 && raw->az > -32767;
+    s->g[0] = r.x; s->g[1] = r.y; s->g[2] = r.z;
+    s->a[0] = av.x; s->a[1] = av.y; s->a[2] = av.z;
+    if (s->sat) (void)clip_si(f, s->g, s->a); /* -32768 counts: clipped to the full scale as the SI entry does */
 }
 
 uint32_t imuq_ahrs_update_raw_q16(imuq_ahrs_q16_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    int32_t g[3], a[3];
-    int in;
+    sample_q16_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    in = raw_input(f, &raw, g, a);
-    return update(f, g, a, in >> 1, in & 1, dt_us, fl);
+    raw_input(f, &raw, &s);
+    return update(f, &s, dt_us, fl);
 }
 
 void imuq_ahrs_get_quat_q30_q16(const imuq_ahrs_q16_t *f, int32_t q30[4])
