@@ -272,7 +272,7 @@ static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
     imuq_quat_f32_t s;
     float sn;
     s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
-    if (s.w <= 1e-6f && fabsf(s.x) + fabsf(s.y) + fabsf(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
+    if (s.w <= 1e-6f && IMUQ_FABSF(s.x) + IMUQ_FABSF(s.y) + IMUQ_FABSF(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
     sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
     s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
     f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
@@ -298,7 +298,7 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
     c[0] = 0.5f * (d[1] * z[2] - d[2] * z[1]);
     c[1] = 0.5f * (d[2] * z[0] - d[0] * z[2]);
     c[2] = 0.5f * (d[0] * z[1] - d[1] * z[0]);
-    if (fabsf(d[0]) < SMALL_TURN && fabsf(d[1]) < SMALL_TURN && fabsf(d[2]) < SMALL_TURN && dot > 0.0f) {
+    if (IMUQ_FABSF(d[0]) < SMALL_TURN && IMUQ_FABSF(d[1]) < SMALL_TURN && IMUQ_FABSF(d[2]) < SMALL_TURN && dot > 0.0f) {
         f->acc.w = q.w - (q.x * c[0] + q.y * c[1] + q.z * c[2]);
         f->acc.x = q.x + (q.w * c[0] + q.y * c[2] - q.z * c[1]);
         f->acc.y = q.y + (q.w * c[1] - q.x * c[2] + q.z * c[0]);
@@ -422,7 +422,7 @@ PHASE int est_finish(imuq_ahrs_f32_t *f)
             f->x[3 + i] = clampf(f->x[3 + i], -f->smax, f->smax);
         }
     }
-    return fabsf(f->x[0]) >= f->bmax || fabsf(f->x[1]) >= f->bmax || fabsf(f->x[2]) >= f->bmax;
+    return IMUQ_FABSF(f->x[0]) >= f->bmax || IMUQ_FABSF(f->x[1]) >= f->bmax || IMUQ_FABSF(f->x[2]) >= f->bmax;
 }
 
 /* Time constant (per estimator block, after the estimator): in motion the inclination low-pass balances the
@@ -575,7 +575,7 @@ PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32
         if (g[i] >= fs) { g[i] = fs; sat = 1; }
         if (g[i] <= -fs) { g[i] = -fs; sat = 1; }
     }
-    accel_ok = fabsf(accel.x) < 1e6f && fabsf(accel.y) < 1e6f && fabsf(accel.z) < 1e6f;
+    accel_ok = IMUQ_FABSF(accel.x) < 1e6f && IMUQ_FABSF(accel.y) < 1e6f && IMUQ_FABSF(accel.z) < 1e6f;
     s->a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
     s->a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
     s->a[2] = accel_ok ? clampf(accel.z, -16.0f, 16.0f) : 0.0f;

@@ -184,20 +184,26 @@ HOT void rot_row_q15(const int32_t q[4], int i, int32_t r[3])
     r[CYC[i + 2]] = fx_round_up32(a * c + w * b, 14);
 }
 /* Renormalise a Q30 quaternion that is near unit length (Newton steps (3 - |q|^2) / 2 while it is off by more
- * than 2^-16); a far one (|q|^2 < 1/4 or > 2) by the general routine. */
-static void renorm_q30(int32_t q[4])
+ * than 2^-16); a far one (|q|^2 < 1/4 or > 2) by the general routine. The Newton part returns 1 for a far one
+ * and renorm_q30 calls the general routine from its caller's frame (not below the Newton part's). */
+static int renorm_near_q30(int32_t q[4])
 {
     int i, j;
     for (i = 0; i < 6; i++) {
         int64_t acc = 0;
         int32_t n2, sc;
         for (j = 0; j < 4; j++) acc += smul(q[j], q[j]);
-        if (acc < ((int64_t)1 << 58) || acc > ((int64_t)1 << 61)) { imuq_fx_normalize4(q); return; } /* 1/4, 2 */
+        if (acc < ((int64_t)1 << 58) || acc > ((int64_t)1 << 61)) return 1; /* 1/4, 2 */
         n2 = (int32_t)(acc >> 30); /* acc >= 0 */
-        if (n2 - Q30_ONE < (1 << 14) && Q30_ONE - n2 < (1 << 14)) return;
+        if (n2 - Q30_ONE < (1 << 14) && Q30_ONE - n2 < (1 << 14)) return 0;
         sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2) >> 1);
         for (j = 0; j < 4; j++) q[j] = mulr(q[j], sc, 30);
     }
+    return 0;
+}
+FX_INLINE void renorm_q30(int32_t q[4])
+{
+    if (renorm_near_q30(q)) imuq_fx_normalize4(q);
 }
 
 /* Hamilton product a (x) b of Q30 quaternions, rounded: p[i] = sum_k sign a[ia] b[ib] (a table, for flash) */
@@ -382,9 +388,10 @@ typedef struct {
     int accel_ok, sat, end;
 } sample_q16_t;
 
-/* Strapdown (per sample): the corrected rate (1 + scale) (gyro - bias) integrated into q_gyr; u10 = gyro - bias
- * in Q10 (clamped to +-32 rad/s) for the regressor. */
-PHASE void phase_strapdown(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us)
+/* Strapdown (per sample): the corrected rate w = (1 + scale) (gyro - bias), which phase_sample integrates into
+ * q_gyr (imuq_integrate_step_q16, called beside this, not below it: the stack); u10 = gyro - bias in Q10 (clamped
+ * to +-32 rad/s) for the regressor. */
+PHASE void phase_strapdown(imuq_ahrs_q16_t *f, sample_q16_t *s)
 {
     int32_t r[3];
     int i;
@@ -394,7 +401,6 @@ PHASE void phase_strapdown(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us)
         s->u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
     }
     s->w.x = r[0]; s->w.y = r[1]; s->w.z = r[2];
-    imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
 }
 
 /* Sums (per sample), 16x16 products: R_gyr a (Q15 x Q11 = Q26: |a| < 27.8 g), gyro, accelerometer and their
@@ -512,10 +518,17 @@ PHASE void incl_lowpass(imuq_ahrs_q16_t *f, uint32_t fl)
     }
 }
 
+/* The turn's operands (in phase_step's frame: incl_turn and incl_arc run side by side below it): n the low-pass's
+ * direction, z_I, their dot product, c the correction (n x z_I / 2 or the small turn's), Q30. */
+typedef struct {
+    int32_t n[3], z[3], c[3], dot;
+} turn_q16_t;
+
 /* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised, in Q30; c = n x z_I / 2 */
-PHASE void incl_arc(int32_t q[4], const int32_t n[3], const int32_t z[3], int32_t dot, int32_t c[3])
+PHASE void incl_arc(int32_t q[4], turn_q16_t *t)
 {
-    int32_t r[4], p[4];
+    const int32_t *n = t->n, *z = t->z, dot = t->dot;
+    int32_t r[4], p[4], *c = t->c;
     int i;
     r[0] = sat32((int64_t)Q30_ONE + dot);
     for (i = 0; i < 3; i++) { /* r = 2c (saturated) */
@@ -530,11 +543,11 @@ PHASE void incl_arc(int32_t q[4], const int32_t n[3], const int32_t z[3], int32_
     for (i = 0; i < 4; i++) q[i] = p[i];
 }
 
-/* the inclination's second step: the correction from the low-pass's direction */
-PHASE void incl_turn(imuq_ahrs_q16_t *f)
+/* the inclination's second step: the correction from the low-pass's direction; returns 1 when it is a large turn
+ * (incl_arc is due, with *t), 0 when done (a small turn applied, or no direction) */
+PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
 {
-    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
-    int32_t n[3], z[3], d[3], c[3], dot, *q = f->acc;
+    int32_t *n = t->n, *z = t->z, *c = t->c, d[3], dot, *q = f->acc;
     int i;
     f->core.incl_pend = 0;
     up_q15(q, z);
@@ -545,7 +558,7 @@ PHASE void incl_turn(imuq_ahrs_q16_t *f)
         uint32_t m;
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
-        if (m <= (UINT32_C(1) << 20)) return; /* |y| <= 1/32 g: no direction */
+        if (m <= (UINT32_C(1) << 20)) return 0; /* |y| <= 1/32 g: no direction */
         for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
     /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out) */
@@ -569,17 +582,22 @@ PHASE void incl_turn(imuq_ahrs_q16_t *f)
         q[1] = sat_add(q[1], rnd32(t1, 10));
         q[2] = sat_add(q[2], rnd32(t2, 10));
         q[3] = sat_add(q[3], rnd32(t3, 10));
-    } else {
-        incl_arc(q, n, z, dot, c);
+        return 0;
     }
-    for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
+    t->dot = dot;
+    return 1;
 }
 
-/* the inclination's two steps (part 0: the low-pass, 1: the turn) */
-static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
+/* the inclination's two steps (part 0: the low-pass, 1: the turn: small, or the arc; then the correction into the
+ * block's sum phi, where the turn has one); t: phase_step's scratch */
+static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part, turn_q16_t *t)
 {
-    if (part == 0) incl_lowpass(f, fl);
-    else incl_turn(f);
+    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
+    int i;
+    if (part == 0) { incl_lowpass(f, fl); return; }
+    for (i = 0; i < 3; i++) t->c[i] = 0;
+    if (incl_turn(f, t)) incl_arc(f->acc, t);
+    for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(t->c[i], t->c[i])); /* c reaches 2^30: 2c saturated */
 }
 
 /* One scalar Kalman measurement in normalised units, in four steps: kalman_begin for the bias block, then for
@@ -713,19 +731,27 @@ PHASE void est_prepare(imuq_ahrs_q16_t *f)
     }
 }
 
-/* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed
- * gyro's axis i, in motion row i:
+/* A measurement's operands (in phase_step's frame: est_measure and kalman_begin run side by side below it): the
+ * row h Q20, the innovation e and the variance w Q20. */
+typedef struct {
+    int32_t h20[6];
+    int64_t e20, w20;
+} meas_q16_t;
+
+/* measurement i's operands for kalman_begin (phase_step calls it with them, for either block: the innovation is
+ * computed again for each): at rest the low-passed gyro's axis i, in motion row i:
  * e = -phi_E / T + LP(H x) - LP(H) x (rate25; phi_E = R_acc phi, rad Q30), normalised Q20 and clipped */
-PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
+PHASE void est_measure(imuq_ahrs_q16_t *f, int i, meas_q16_t *ms)
 {
     int64_t kt = per_t(f->core.pend_est_time);
-    int32_t h20[6], ra[3];
+    int32_t *h20 = ms->h20, ra[3];
     int j, m;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
         int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
         int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), f->inv_sb), 20);
         for (j = 0; j < 6; j++) h20[j] = j == i ? (INT32_C(1) << 20) : 0;
-        kalman_begin(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv, blk);
+        ms->e20 = clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30);
+        ms->w20 = wv;
     } else {
         int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
         rot_row_q15(f->acc, i, ra);
@@ -742,7 +768,8 @@ PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
             h20[j] = (int32_t)f->h_y[6 * i + j] * 32;                   /* Q15 -> Q20 */
             h20[3 + j] = mulr(f->h_y[6 * i + 3 + j], f->rho20, 10);     /* rad/s Q10 x s/rad Q20 */
         }
-        kalman_begin(f, h20, e, wv, blk);
+        ms->e20 = e;
+        ms->w20 = wv;
     }
 }
 
@@ -808,9 +835,10 @@ PHASE void adapt_rate(imuq_ahrs_q16_t *f)
 /* One deferred step of the latched blocks (at most one per update), as ahrs_f32.c. */
 PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
 {
+    union { turn_q16_t t; meas_q16_t m; } sc; /* the operands of the step's two halves */
     int st, i;
     if (f->core.incl_pend) {
-        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1);
+        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1, &sc.t);
         return fl;
     }
     st = imuq_ahrs_core_est_step(&f->core, &i);
@@ -818,8 +846,11 @@ PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
     case IMUQ_AHRS_STEP_ROW_BIAS: est_regressor(f, i, 0); break;
     case IMUQ_AHRS_STEP_ROW_SCALE: est_regressor(f, i, 1); break;
     case IMUQ_AHRS_STEP_PREPARE: est_prepare(f); break;
-    case IMUQ_AHRS_STEP_PH_BIAS: est_measure(f, i, 0); break;
-    case IMUQ_AHRS_STEP_PH_SCALE: est_measure(f, i, 1); break;
+    case IMUQ_AHRS_STEP_PH_BIAS:
+    case IMUQ_AHRS_STEP_PH_SCALE:
+        est_measure(f, i, &sc.m);
+        kalman_begin(f, sc.m.h20, sc.m.e20, sc.m.w20, st == IMUQ_AHRS_STEP_PH_SCALE);
+        break;
     case IMUQ_AHRS_STEP_KG_BIAS: kalman_apply(f, 0); break;
     case IMUQ_AHRS_STEP_KG_SCALE: kalman_apply(f, 1); break;
     case IMUQ_AHRS_STEP_FINISH: fl = IMUQ_AHRS_BIAS_LIMIT(fl, est_finish(f)); break;
@@ -877,11 +908,13 @@ PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us,
             fl = imuq_ahrs_core_initialised(&f->core, fl);
             return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
-        phase_strapdown(f, s, dt_us); /* before the first usable accelerometer sample: the gyro alone */
+        phase_strapdown(f, s); /* before the first usable accelerometer sample: the gyro alone */
+        imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
         return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     }
     if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
-    phase_strapdown(f, s, dt_us);
+    phase_strapdown(f, s);
+    imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
     phase_accumulate(f, g, a, accel_ok, s->u10);
     s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
@@ -890,7 +923,7 @@ PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us,
 /* The update: the per-sample phases, then at a block's end what is still due of the latched blocks (low sample
  * rates only), the rest step and the latch, else one deferred step; each phase called from here, so the stack is
  * the deepest phase's. */
-static uint32_t update(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
+FX_INLINE uint32_t update(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
 {
     fl = phase_sample(f, s, dt_us, fl);
     if (s->end < 0) return fl;

@@ -20,6 +20,13 @@ static inline float imuq_sqrtf(float x)
 #define IMUQ_SQRTF sqrtf
 #endif
 
+/* fabsf: the builtin is one VABS (or a bit clear); -ffreestanding (-fno-builtin) would make it a libm call */
+#if defined(__GNUC__)
+#define IMUQ_FABSF __builtin_fabsf
+#else
+#define IMUQ_FABSF fabsf
+#endif
+
 /* Kahan step: *sum += inc with compensation *c. */
 static inline float imuq_kahan_f32(float sum, float inc, float *c)
 {

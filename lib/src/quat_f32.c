@@ -36,14 +36,18 @@ imuq_quat_f32_t imuq_quat_normalize_f32(imuq_quat_f32_t q)
     const float n2 = imuq_quat_dot_f32(q, q);
     if (n2 > 1e-30f && n2 < 1e30f) return imuq_quat_scale_f32(q, 1.0f / IMUQ_SQRTF(n2));
     /* tiny (squares underflow) or huge (squares overflow): rescale by the largest component first */
-    float m = fabsf(q.w);
-    if (fabsf(q.x) > m) m = fabsf(q.x);
-    if (fabsf(q.y) > m) m = fabsf(q.y);
-    if (fabsf(q.z) > m) m = fabsf(q.z);
+    float m = IMUQ_FABSF(q.w);
+    if (IMUQ_FABSF(q.x) > m) m = IMUQ_FABSF(q.x);
+    if (IMUQ_FABSF(q.y) > m) m = IMUQ_FABSF(q.y);
+    if (IMUQ_FABSF(q.z) > m) m = IMUQ_FABSF(q.z);
     if (m == 0.0f) return imuq_quat_identity_f32();
     if (!(m <= 3.4e38f)) return mk(NAN, NAN, NAN, NAN); /* NaN or Inf input */
-    const imuq_quat_f32_t r = mk(q.w / m, q.x / m, q.y / m, q.z / m); /* not * (1/m): 1/m overflows for subnormals */
-    return imuq_quat_scale_f32(r, 1.0f / imuq_quat_norm_f32(r));
+    {
+        /* not * (1/m): 1/m overflows for subnormals; then r / |r| (scalars: no quaternion temporaries in the frame) */
+        const float w = q.w / m, x = q.x / m, y = q.y / m, z = q.z / m;
+        const float sc = 1.0f / IMUQ_SQRTF(w * w + x * x + y * y + z * z);
+        return mk(w * sc, x * sc, y * sc, z * sc);
+    }
 }
 
 imuq_quat_f32_t imuq_quat_inverse_f32(imuq_quat_f32_t q)
