@@ -1,6 +1,6 @@
 # filter: instruction counts of the 6-axis filter updates on Cortex-M0 / M4F (bench/filter_bench.c, Unicorn).
 .PHONY: bench-filter
-bench-filter: $(foreach t,m0 m4f m7 m33,$(BUILD)/bench/$(t)/filter_bench.elf) $(VENV_STAMP)
+bench-filter: $(foreach t,m0 m4f m7 m33,$(BUILD)/bench/$(t)/filter_bench.elf) $(BUILD)/fw/qemu-m0/imuq.elf $(VENV_STAMP)
 	$(VPY) bench/run_filter_bench.py $(BUILD)
 BENCH_TARGETS += bench-filter
 
