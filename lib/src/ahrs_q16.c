@@ -184,20 +184,26 @@ HOT void rot_row_q15(const int32_t q[4], int i, int32_t r[3])
     r[CYC[i + 2]] = fx_round_up32(a * c + w * b, 14);
 }
 /* Renormalise a Q30 quaternion that is near unit length (Newton steps (3 - |q|^2) / 2 while it is off by more
- * than 2^-16); a far one (|q|^2 < 1/4 or > 2) by the general routine. */
-static void renorm_q30(int32_t q[4])
+ * than 2^-16); a far one (|q|^2 < 1/4 or > 2) by the general routine. The Newton part returns 1 for a far one
+ * and renorm_q30 calls the general routine from its caller's frame (not below the Newton part's). */
+static int renorm_near_q30(int32_t q[4])
 {
     int i, j;
     for (i = 0; i < 6; i++) {
         int64_t acc = 0;
         int32_t n2, sc;
         for (j = 0; j < 4; j++) acc += smul(q[j], q[j]);
-        if (acc < ((int64_t)1 << 58) || acc > ((int64_t)1 << 61)) { imuq_fx_normalize4(q); return; } /* 1/4, 2 */
+        if (acc < ((int64_t)1 << 58) || acc > ((int64_t)1 << 61)) return 1; /* 1/4, 2 */
         n2 = (int32_t)(acc >> 30); /* acc >= 0 */
-        if (n2 - Q30_ONE < (1 << 14) && Q30_ONE - n2 < (1 << 14)) return;
+        if (n2 - Q30_ONE < (1 << 14) && Q30_ONE - n2 < (1 << 14)) return 0;
         sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2) >> 1);
         for (j = 0; j < 4; j++) q[j] = mulr(q[j], sc, 30);
     }
+    return 0;
+}
+FX_INLINE void renorm_q30(int32_t q[4])
+{
+    if (renorm_near_q30(q)) imuq_fx_normalize4(q);
 }
 
 /* Hamilton product a (x) b of Q30 quaternions, rounded: p[i] = sum_k sign a[ia] b[ib] (a table, for flash) */
@@ -372,30 +378,40 @@ BLOCK uint32_t ms_step(uint32_t ms, uint32_t x, fac_t k)
     return r < 0 ? 0u : (r > 0xFFFFFFFF ? 0xFFFFFFFFu : (uint32_t)r);
 }
 
-/* Strapdown (per sample): the corrected rate (1 + scale) (gyro - bias) integrated into q_gyr; u10 = gyro - bias
- * in Q10 (clamped to +-32 rad/s) for the regressor. */
-PHASE void phase_strapdown(imuq_ahrs_q16_t *f, const int32_t g[3], uint32_t dt_us, int32_t u10[3])
-{
+/* One sample as the update takes it (in the entry's frame; the phases take its address): g rate25 (clipped), a
+ * Q16 g (clamped; accel_ok: usable), sat: a gyro axis at its full scale; w the corrected rate and u10 the
+ * regressor's rate (phase_strapdown); end: the blocks that ended with it (imuq_ahrs_core_tick), or -1 when the
+ * update is complete (initialisation, dt = 0). */
+typedef struct {
+    int32_t g[3], a[3], u10[3];
     imuq_rate25_t w;
+    int accel_ok, sat, end;
+} sample_q16_t;
+
+/* Strapdown (per sample): the corrected rate w = (1 + scale) (gyro - bias), which phase_sample integrates into
+ * q_gyr (imuq_integrate_step_q16, called beside this, not below it: the stack); u10 = gyro - bias in Q10 (clamped
+ * to +-32 rad/s) for the regressor. */
+PHASE void phase_strapdown(imuq_ahrs_q16_t *f, sample_q16_t *s)
+{
     int32_t r[3];
     int i;
     for (i = 0; i < 3; i++) {
-        int32_t u = sat_sub_inline(g[i], f->b25[i]);
+        int32_t u = sat_sub_inline(s->g[i], f->b25[i]);
         r[i] = sat_add_inline(u, fx_mulr(u, f->k30[i], 30));
-        u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
+        s->u10[i] = clamp32(fx_round32(u, 15), -U10_MAX, U10_MAX);
     }
-    w.x = r[0]; w.y = r[1]; w.z = r[2];
-    imuq_integrate_step_q16(&f->gyr, w, dt_us);
+    s->w.x = r[0]; s->w.y = r[1]; s->w.z = r[2];
 }
 
 /* Sums (per sample), 16x16 products: R_gyr a (Q15 x Q11 = Q26: |a| < 27.8 g), gyro, accelerometer and their
  * squared deviations from the rest low-passes; R_gyr and R_gyr diag(u) (Q15 x Q10 -> Q14). The per-sample
  * roundings are to nearest with ties up (fx_round_up32: branch-free), the block-level ones ties away from zero. */
-PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t rg[9], const int32_t g[3], const int32_t a[3],
-                            int accel_ok, const int32_t u10[3])
+PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok,
+                            const int32_t u10[3])
 {
-    int32_t a11[3];
+    int32_t a11[3], rg[9];
     int i, j;
+    rot_q15(f->gyr.q, rg);
     for (i = 0; i < 3; i++) a11[i] = clamp32(fx_round_up32(a[i], 5), -32767, 32767);
     for (i = 0; i < 3; i++) {
         f->g_sum[i] += fx_round_up32(g[i], 6); /* rate25 -> Q19: 64 samples fit int32 */
@@ -502,10 +518,17 @@ PHASE void incl_lowpass(imuq_ahrs_q16_t *f, uint32_t fl)
     }
 }
 
+/* The turn's operands (in phase_step's frame: incl_turn and incl_arc run side by side below it): n the low-pass's
+ * direction, z_I, their dot product, c the correction (n x z_I / 2 or the small turn's), Q30. */
+typedef struct {
+    int32_t n[3], z[3], c[3], dot;
+} turn_q16_t;
+
 /* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised, in Q30; c = n x z_I / 2 */
-PHASE void incl_arc(int32_t q[4], const int32_t n[3], const int32_t z[3], int32_t dot, int32_t c[3])
+PHASE void incl_arc(int32_t q[4], turn_q16_t *t)
 {
-    int32_t r[4], p[4];
+    const int32_t *n = t->n, *z = t->z, dot = t->dot;
+    int32_t r[4], p[4], *c = t->c;
     int i;
     r[0] = sat32((int64_t)Q30_ONE + dot);
     for (i = 0; i < 3; i++) { /* r = 2c (saturated) */
@@ -520,11 +543,11 @@ PHASE void incl_arc(int32_t q[4], const int32_t n[3], const int32_t z[3], int32_
     for (i = 0; i < 4; i++) q[i] = p[i];
 }
 
-/* the inclination's second step: the correction from the low-pass's direction */
-PHASE void incl_turn(imuq_ahrs_q16_t *f)
+/* the inclination's second step: the correction from the low-pass's direction; returns 1 when it is a large turn
+ * (incl_arc is due, with *t), 0 when done (a small turn applied, or no direction) */
+PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
 {
-    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
-    int32_t n[3], z[3], d[3], c[3], dot, *q = f->acc;
+    int32_t *n = t->n, *z = t->z, *c = t->c, d[3], dot, *q = f->acc;
     int i;
     f->core.incl_pend = 0;
     up_q15(q, z);
@@ -535,7 +558,7 @@ PHASE void incl_turn(imuq_ahrs_q16_t *f)
         uint32_t m;
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
-        if (m <= (UINT32_C(1) << 20)) return; /* |y| <= 1/32 g: no direction */
+        if (m <= (UINT32_C(1) << 20)) return 0; /* |y| <= 1/32 g: no direction */
         for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
     /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out) */
@@ -559,17 +582,22 @@ PHASE void incl_turn(imuq_ahrs_q16_t *f)
         q[1] = sat_add(q[1], rnd32(t1, 10));
         q[2] = sat_add(q[2], rnd32(t2, 10));
         q[3] = sat_add(q[3], rnd32(t3, 10));
-    } else {
-        incl_arc(q, n, z, dot, c);
+        return 0;
     }
-    for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(c[i], c[i])); /* c reaches 2^30: 2c saturated */
+    t->dot = dot;
+    return 1;
 }
 
-/* the inclination's two steps (part 0: the low-pass, 1: the turn) */
-static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part)
+/* the inclination's two steps (part 0: the low-pass, 1: the turn: small, or the arc; then the correction into the
+ * block's sum phi, where the turn has one); t: phase_step's scratch */
+static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part, turn_q16_t *t)
 {
-    if (part == 0) incl_lowpass(f, fl);
-    else incl_turn(f);
+    int32_t *phi = f->core.incl_last ? f->phi_p : f->phi;
+    int i;
+    if (part == 0) { incl_lowpass(f, fl); return; }
+    for (i = 0; i < 3; i++) t->c[i] = 0;
+    if (incl_turn(f, t)) incl_arc(f->acc, t);
+    for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(t->c[i], t->c[i])); /* c reaches 2^30: 2c saturated */
 }
 
 /* One scalar Kalman measurement in normalised units, in four steps: kalman_begin for the bias block, then for
@@ -703,19 +731,27 @@ PHASE void est_prepare(imuq_ahrs_q16_t *f)
     }
 }
 
-/* measurement i's kalman_begin for block blk (the innovation computed again for either): at rest the low-passed
- * gyro's axis i, in motion row i:
+/* A measurement's operands (in phase_step's frame: est_measure and kalman_begin run side by side below it): the
+ * row h Q20, the innovation e and the variance w Q20. */
+typedef struct {
+    int32_t h20[6];
+    int64_t e20, w20;
+} meas_q16_t;
+
+/* measurement i's operands for kalman_begin (phase_step calls it with them, for either block: the innovation is
+ * computed again for each): at rest the low-passed gyro's axis i, in motion row i:
  * e = -phi_E / T + LP(H x) - LP(H) x (rate25; phi_E = R_acc phi, rad Q30), normalised Q20 and clipped */
-PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
+PHASE void est_measure(imuq_ahrs_q16_t *f, int i, meas_q16_t *ms)
 {
     int64_t kt = per_t(f->core.pend_est_time);
-    int32_t h20[6], ra[3];
+    int32_t *h20 = ms->h20, ra[3];
     int j, m;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
         int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
         int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), f->inv_sb), 20);
         for (j = 0; j < 6; j++) h20[j] = j == i ? (INT32_C(1) << 20) : 0;
-        kalman_begin(f, h20, clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30), wv, blk);
+        ms->e20 = clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30);
+        ms->w20 = wv;
     } else {
         int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
         rot_row_q15(f->acc, i, ra);
@@ -732,7 +768,8 @@ PHASE void est_measure(imuq_ahrs_q16_t *f, int i, int blk)
             h20[j] = (int32_t)f->h_y[6 * i + j] * 32;                   /* Q15 -> Q20 */
             h20[3 + j] = mulr(f->h_y[6 * i + 3 + j], f->rho20, 10);     /* rad/s Q10 x s/rad Q20 */
         }
-        kalman_begin(f, h20, e, wv, blk);
+        ms->e20 = e;
+        ms->w20 = wv;
     }
 }
 
@@ -798,9 +835,10 @@ PHASE void adapt_rate(imuq_ahrs_q16_t *f)
 /* One deferred step of the latched blocks (at most one per update), as ahrs_f32.c. */
 PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
 {
+    union { turn_q16_t t; meas_q16_t m; } sc; /* the operands of the step's two halves */
     int st, i;
     if (f->core.incl_pend) {
-        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1);
+        phase_inclination(f, f->core.pend_fl, f->core.incl_pend - 1, &sc.t);
         return fl;
     }
     st = imuq_ahrs_core_est_step(&f->core, &i);
@@ -808,8 +846,11 @@ PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
     case IMUQ_AHRS_STEP_ROW_BIAS: est_regressor(f, i, 0); break;
     case IMUQ_AHRS_STEP_ROW_SCALE: est_regressor(f, i, 1); break;
     case IMUQ_AHRS_STEP_PREPARE: est_prepare(f); break;
-    case IMUQ_AHRS_STEP_PH_BIAS: est_measure(f, i, 0); break;
-    case IMUQ_AHRS_STEP_PH_SCALE: est_measure(f, i, 1); break;
+    case IMUQ_AHRS_STEP_PH_BIAS:
+    case IMUQ_AHRS_STEP_PH_SCALE:
+        est_measure(f, i, &sc.m);
+        kalman_begin(f, sc.m.h20, sc.m.e20, sc.m.w20, st == IMUQ_AHRS_STEP_PH_SCALE);
+        break;
     case IMUQ_AHRS_STEP_KG_BIAS: kalman_apply(f, 0); break;
     case IMUQ_AHRS_STEP_KG_SCALE: kalman_apply(f, 1); break;
     case IMUQ_AHRS_STEP_FINISH: fl = IMUQ_AHRS_BIAS_LIMIT(fl, est_finish(f)); break;
@@ -820,12 +861,11 @@ PHASE uint32_t phase_step(imuq_ahrs_q16_t *f, uint32_t fl)
     return fl;
 }
 
-/* A block's end, as ahrs_f32.c: what is still due first (low sample rates only), the rest step, the latch. */
-PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
+/* A block's end, as ahrs_f32.c: the rest step, the latch (bfl: the flags of the block, taken before what was still
+ * due of the latched blocks ran). */
+PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end, uint32_t bfl)
 {
-    uint32_t bfl = fl | f->core.sub_flags;
     int i;
-    while (f->core.incl_pend || ((end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
     fl = phase_rest(f, fl);
     bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
     for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
@@ -841,19 +881,18 @@ PHASE uint32_t phase_block_end(imuq_ahrs_q16_t *f, uint32_t fl, int end)
     return fl;
 }
 
-/* The update: per sample the strapdown and the sums, per block end the rest step and the latch, one deferred
- * step of the latched blocks' work per update otherwise. g rate25 (clipped), a Q16 g (clamped; accel_ok). */
-/* The per-sample part (its arrays in its own frame, off the deferred steps' stack): returns the flags and in *end
- * the blocks that ended (IMUQ_AHRS_END_*), or -1 when the update is complete (initialisation, dt = 0). */
-PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
-                            uint32_t dt_us, uint32_t fl, int *end)
+/* The per-sample part: flags, calibration, initialisation; then the strapdown and the sums (each in its own
+ * frame, side by side); returns the flags and sets s->end. */
+PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
 {
-    int32_t rg[9], u10[3], a2 = 0;
-    int i;
-    *end = -1;
+    const int32_t *g = s->g, *a = s->a;
+    int32_t a2 = 0;
+    int i, accel_ok = s->accel_ok;
+    s->end = -1;
     for (i = 0; i < 3; i++) { int32_t v = fx_round32(a[i], 6); a2 += v * v; } /* |a|^2, Q20 from Q10 (< 2^30) */
     if (accel_ok && a2 < 4096) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
-    if (sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
+    s->accel_ok = accel_ok;
+    if (s->sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
     else {
         if (a2 < 849347 || a2 > 1268777) fl |= IMUQ_AHRS_FLAG_ACCEL_MOVING; /* 0.9^2, 1.1^2 g^2 */
@@ -867,28 +906,35 @@ PHASE uint32_t phase_sample(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
         if (accel_ok) {
             phase_initialise(f, g, a);
             fl = imuq_ahrs_core_initialised(&f->core, fl);
-            return imuq_ahrs_core_end(&f->core, fl, 0, sat);
+            return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
-        phase_strapdown(f, g, dt_us, u10); /* before the first usable accelerometer sample: the gyro alone */
-        return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+        phase_strapdown(f, s); /* before the first usable accelerometer sample: the gyro alone */
+        imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
+        return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     }
-    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, sat);
-    phase_strapdown(f, g, dt_us, u10);
-    rot_q15(f->gyr.q, rg);
-    phase_accumulate(f, rg, g, a, accel_ok, u10);
-    *end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
+    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    phase_strapdown(f, s);
+    imuq_integrate_step_q16(&f->gyr, s->w, dt_us);
+    phase_accumulate(f, g, a, accel_ok, s->u10);
+    s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
 }
 
-/* The update: the per-sample phases, then a block's end (rest step, latch) or one deferred step. */
-static uint32_t update(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_t a[3], int accel_ok, int sat,
-                       uint32_t dt_us, uint32_t fl)
+/* The update: the per-sample phases, then at a block's end what is still due of the latched blocks (low sample
+ * rates only), the rest step and the latch, else one deferred step; each phase called from here, so the stack is
+ * the deepest phase's. */
+FX_INLINE uint32_t update(imuq_ahrs_q16_t *f, sample_q16_t *s, uint32_t dt_us, uint32_t fl)
 {
-    int end;
-    fl = phase_sample(f, g, a, accel_ok, sat, dt_us, fl, &end);
-    if (end < 0) return fl;
-    fl = (end & IMUQ_AHRS_END_SUB) ? phase_block_end(f, fl, end) : phase_step(f, fl);
-    return imuq_ahrs_core_end(&f->core, fl, dt_us, sat);
+    fl = phase_sample(f, s, dt_us, fl);
+    if (s->end < 0) return fl;
+    if (s->end & IMUQ_AHRS_END_SUB) {
+        uint32_t bfl = fl | f->core.sub_flags;
+        while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
+        fl = phase_block_end(f, fl, s->end, bfl);
+    } else {
+        fl = phase_step(f, fl);
+    }
+    return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
 }
 
 /* The SI entry's input: the gyro clipped to the full scale of the settings' range (saturated), the accelerometer
@@ -908,38 +954,36 @@ static int clip_si(const imuq_ahrs_q16_t *f, int32_t g[3], int32_t a[3])
 uint32_t imuq_ahrs_update_q16(imuq_ahrs_q16_t *f, imuq_rate25_t gyro, imuq_vec3_q16_t accel, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    int32_t g[3], a[3];
-    int sat;
+    sample_q16_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
-    a[0] = accel.x; a[1] = accel.y; a[2] = accel.z;
-    sat = clip_si(f, g, a);
-    return update(f, g, a, 1, sat, dt_us, fl);
+    s.g[0] = gyro.x; s.g[1] = gyro.y; s.g[2] = gyro.z;
+    s.a[0] = accel.x; s.a[1] = accel.y; s.a[2] = accel.z;
+    s.sat = clip_si(f, s.g, s.a);
+    s.accel_ok = 1;
+    return update(f, &s, dt_us, fl);
 }
 
-/* counts -> rate25 and Q16 g (sensor.h); returns 1 (saturated gyro) | 2 (usable accelerometer) */
-PHASE int raw_input(const imuq_ahrs_q16_t *f, const imuq_raw_t *raw, int32_t g[3], int32_t a[3])
+/* counts -> rate25 and Q16 g (sensor.h) */
+PHASE void raw_input(const imuq_ahrs_q16_t *f, const imuq_raw_t *raw, sample_q16_t *s)
 {
     imuq_rate25_t r = imuq_gyro_raw_to_rate25(*raw, (imuq_gyro_range_t)f->core.gyro_range);
     imuq_vec3_q16_t av = imuq_accel_raw_to_g_q16(*raw, (imuq_accel_range_t)f->core.accel_range);
-    int sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
-              raw->gz <= -32767;
-    int accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
-                   raw->az < 32767 && raw->az > -32767;
-    g[0] = r.x; g[1] = r.y; g[2] = r.z;
-    a[0] = av.x; a[1] = av.y; a[2] = av.z;
-    if (sat) (void)clip_si(f, g, a); /* -32768 counts: clipped to the full scale as the SI entry does */
-    return sat | (accel_ok << 1);
+    s->sat = raw->gx >= 32767 || raw->gx <= -32767 || raw->gy >= 32767 || raw->gy <= -32767 || raw->gz >= 32767 ||
+             raw->gz <= -32767;
+    s->accel_ok = raw->ax < 32767 && raw->ax > -32767 && raw->ay < 32767 && raw->ay > -32767 &&
+                  raw->az < 32767 && raw->az > -32767;
+    s->g[0] = r.x; s->g[1] = r.y; s->g[2] = r.z;
+    s->a[0] = av.x; s->a[1] = av.y; s->a[2] = av.z;
+    if (s->sat) (void)clip_si(f, s->g, s->a); /* -32768 counts: clipped to the full scale as the SI entry does */
 }
 
 uint32_t imuq_ahrs_update_raw_q16(imuq_ahrs_q16_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
-    int32_t g[3], a[3];
-    int in;
+    sample_q16_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
-    in = raw_input(f, &raw, g, a);
-    return update(f, g, a, in >> 1, in & 1, dt_us, fl);
+    raw_input(f, &raw, &s);
+    return update(f, &s, dt_us, fl);
 }
 
 void imuq_ahrs_get_quat_q30_q16(const imuq_ahrs_q16_t *f, int32_t q30[4])

@@ -2,6 +2,7 @@
 #include "imuq/quat_f32.h"
 
 #include <math.h>
+#include "f32_internal.h"
 
 #define IMUQ_PI_F 3.14159265358979f
 
@@ -28,21 +29,25 @@ imuq_quat_f32_t imuq_quat_mul_f32(imuq_quat_f32_t a, imuq_quat_f32_t b)
 }
 
 float imuq_quat_dot_f32(imuq_quat_f32_t a, imuq_quat_f32_t b) { return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z; }
-float imuq_quat_norm_f32(imuq_quat_f32_t q) { return sqrtf(imuq_quat_dot_f32(q, q)); }
+float imuq_quat_norm_f32(imuq_quat_f32_t q) { return IMUQ_SQRTF(imuq_quat_dot_f32(q, q)); }
 
 imuq_quat_f32_t imuq_quat_normalize_f32(imuq_quat_f32_t q)
 {
     const float n2 = imuq_quat_dot_f32(q, q);
-    if (n2 > 1e-30f && n2 < 1e30f) return imuq_quat_scale_f32(q, 1.0f / sqrtf(n2));
+    if (n2 > 1e-30f && n2 < 1e30f) return imuq_quat_scale_f32(q, 1.0f / IMUQ_SQRTF(n2));
     /* tiny (squares underflow) or huge (squares overflow): rescale by the largest component first */
-    float m = fabsf(q.w);
-    if (fabsf(q.x) > m) m = fabsf(q.x);
-    if (fabsf(q.y) > m) m = fabsf(q.y);
-    if (fabsf(q.z) > m) m = fabsf(q.z);
+    float m = IMUQ_FABSF(q.w);
+    if (IMUQ_FABSF(q.x) > m) m = IMUQ_FABSF(q.x);
+    if (IMUQ_FABSF(q.y) > m) m = IMUQ_FABSF(q.y);
+    if (IMUQ_FABSF(q.z) > m) m = IMUQ_FABSF(q.z);
     if (m == 0.0f) return imuq_quat_identity_f32();
     if (!(m <= 3.4e38f)) return mk(NAN, NAN, NAN, NAN); /* NaN or Inf input */
-    const imuq_quat_f32_t r = mk(q.w / m, q.x / m, q.y / m, q.z / m); /* not * (1/m): 1/m overflows for subnormals */
-    return imuq_quat_scale_f32(r, 1.0f / imuq_quat_norm_f32(r));
+    {
+        /* not * (1/m): 1/m overflows for subnormals; then r / |r| (scalars: no quaternion temporaries in the frame) */
+        const float w = q.w / m, x = q.x / m, y = q.y / m, z = q.z / m;
+        const float sc = 1.0f / IMUQ_SQRTF(w * w + x * x + y * y + z * z);
+        return mk(w * sc, x * sc, y * sc, z * sc);
+    }
 }
 
 imuq_quat_f32_t imuq_quat_inverse_f32(imuq_quat_f32_t q)
@@ -108,7 +113,7 @@ imuq_vec3_f32_t imuq_quat_to_euler_f32(imuq_quat_f32_t q)
     const float ra = 2.0f * (w * x + y * z), rb = w * w - x * x - y * y + z * z;
     const float ya = 2.0f * (w * z + x * y), yb = w * w + x * x - y * y - z * z;
     const float sp = 2.0f * (w * y - x * z), n2 = w * w + x * x + y * y + z * z;
-    const float hyp = sqrtf(ra * ra + rb * rb); /* cos(pitch) |q|^2 */
+    const float hyp = IMUQ_SQRTF(ra * ra + rb * rb); /* cos(pitch) |q|^2 */
     imuq_vec3_f32_t e;
     e.y = atan2f(sp, hyp);
     if (hyp < n2 * 2.44140625e-4f) { /* gimbal lock (cos pitch < 2^-12): roll := 0, yaw = 2 atan2(z, w) */
