@@ -5,6 +5,7 @@
 
 #include "hal.h"
 #include "imuq/frame.h"
+#include "imuq/q16.h"
 
 #define SENSOR_RETRY_US 1000000u
 #define MAX_BAD_READS 100u /* consecutive failed reads -> the sensor is brought up again */
@@ -16,7 +17,7 @@ typedef char fw_mount_is_valid[(FW_MOUNT) >= 0 && (FW_MOUNT) < IMUQ_MOUNT_COUNT 
 
 /* ---- log lines: the library's formatters (imuq/frame.h) into a line buffer, NUL-terminated for link_log ---- */
 typedef struct {
-    char s[LINK_MAX_PAYLOAD + 1u]; /* a TEXT frame's longest message and its NUL */
+    char s[LINK_MAX_TEXT + 1u]; /* a TEXT frame's longest message and its NUL */
     size_t n;                      /* characters so far; one byte stays free for the NUL */
 } line_t;
 
@@ -67,7 +68,17 @@ static void send_hello(app_t *a, uint8_t reason)
         n++;
     }
     h.board_len = n;
-    uint8_t buf[IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX];
+    const app_mag_t *m = &a->mag;
+    h.has_mag_info = 1u;
+    h.mag_chip = m->present ? IMUQ_MAG_QMC5883L : IMUQ_MAG_NONE;
+    h.mag_id = m->dev.chip_id;
+    h.mag_rate_hz = (uint16_t)qmc5883l_rate_hz(&m->cfg);
+    h.mag_num = (uint16_t)m->num;
+    h.mag_den = (uint16_t)m->den;
+    for (unsigned i = 0; i < 12u; i++) {
+        h.mag_cal[i] = m->cal[i];
+    }
+    uint8_t buf[IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX + IMUQ_HELLO_MAG_LEN];
     size_t len = imuq_pack_hello(&h, buf, sizeof buf);
     if (!a->link.text_mode) {
         (void)link_send(&a->link, IMUQ_FT_HELLO, buf, len, LINK_ANSWER);
@@ -78,6 +89,7 @@ static void send_hello(app_t *a, uint8_t reason)
         add_str(&l, bi->name);
         add_str(&l, " sensor ");
         add_hex8(&l, a->imu.who_am_i);
+        add_str(&l, a->mag.present ? " mag qmc5883l" : " mag none");
         (void)link_log(&a->link, line_text(&l), LINK_ANSWER);
     }
 }
@@ -104,7 +116,18 @@ static void send_status(app_t *a, uint32_t t_us, link_class_t c)
     link_rx_losses(&a->link, &s.losses);
     s.losses.rx_overruns = hal_uart_rx_overruns();
     s.losses.missed_samples = a->missed;
-    uint8_t buf[IMUQ_STATUS_LEN];
+    const app_mag_t *m = &a->mag;
+    s.has_mag = m->present ? 1u : 0u;
+    s.mag_sensor = m->sensor;
+    s.heading_flags = m->hflags;
+    s.mag_samples = m->samples;
+    s.mag_overflows = m->dev.overflows;
+    s.mag_skipped = m->dev.skipped;
+    s.mag_errors = m->dev.i2c_errors;
+    for (unsigned i = 0; i < 12u; i++) {
+        s.mag_cal[i] = m->cal[i];
+    }
+    uint8_t buf[IMUQ_STATUS_MAG_LEN];
     size_t len = imuq_pack_status(&s, buf, sizeof buf);
     (void)link_send(&a->link, IMUQ_FT_STATUS, buf, len, c);
 }
@@ -224,9 +247,135 @@ static void filter_start(app_t *a)
     s.gyro_range = (imuq_gyro_range_t)a->cfg.gyro_fs;
     s.accel_range = (imuq_accel_range_t)a->cfg.accel_fs;
     FW_AHRS(init)(&a->ahrs, &s);
+    FW_HEADING(init)(&a->mag.heading, NULL);
+    a->mag.have_last = false;
+    a->mag.hflags = 0;
+    a->mag.next_poll_us = hal_micros();
     a->have_last = false;
     a->decim_count = 0;
     a->status_count = 0;
+}
+
+/* ---- magnetometer: found at boot or not; polled at its own rate beside the MPU-6050's samples ---- */
+/* m->cal (the wire's Q16.16) into the library's calibration of the filter's arithmetic. */
+static void magcal_load(app_mag_t *m)
+{
+    for (unsigned i = 0; i < 12u; i++) {
+#ifdef IMUQ_FW_ARITH_F32
+        float v = (float)m->cal[i] / 65536.0f;
+#else
+        int32_t v = m->cal[i];
+#endif
+        if (i < 3u) {
+            m->magcal.offset[i] = v;
+        } else {
+            m->magcal.matrix[i - 3u] = v;
+        }
+    }
+}
+
+static void mag_init(app_mag_t *m)
+{
+    for (unsigned i = 0; i < 12u; i++) {
+        m->cal[i] = (i == 3u || i == 7u || i == 11u) ? 65536 : 0; /* offset 0, matrix identity */
+    }
+    m->cal_parts = 0;
+    magcal_load(m);
+    m->samples = 0;
+    qmc5883l_config_default(&m->cfg);
+    qmc5883l_scale(&m->cfg, &m->num, &m->den);
+    m->period_us = 1000000u / qmc5883l_rate_hz(&m->cfg);
+    qmc5883l_status_t st = qmc5883l_init(&m->dev, &m->cfg);
+    m->present = st == QMC5883L_OK;
+    m->sensor = st == QMC5883L_OK ? IMUQ_SENSOR_OK
+                                  : (st == QMC5883L_ERR_CHIP_ID ? IMUQ_SENSOR_WRONG_ID : IMUQ_SENSOR_NO_RESPONSE);
+}
+
+static void mag_report(app_t *a)
+{
+    const app_mag_t *m = &a->mag;
+    line_t l;
+    l.n = 0;
+    if (m->present) {
+        add_str(&l, "qmc5883l: found, ");
+        add_u32(&l, qmc5883l_rate_hz(&m->cfg));
+        add_str(&l, " Hz, 1/");
+        add_u32(&l, m->den);
+        add_str(&l, " uT per count: 9-axis");
+    } else {
+        add_str(&l, m->sensor == IMUQ_SENSOR_WRONG_ID ? "qmc5883l: wrong chip id " : "qmc5883l: none at 0x0d");
+        if (m->sensor == IMUQ_SENSOR_WRONG_ID) {
+            add_hex8(&l, m->dev.chip_id);
+        }
+        add_str(&l, ": 6-axis");
+    }
+    log_msg(a, line_text(&l));
+}
+
+/* After the 6-axis update of the sample stamped t_us: when a reading is due, poll the chip; a new reading goes,
+ * in uT and calibrated, to the heading filter with dt since the last one it got (0 on the first), and into the
+ * RAW frame r of this sample with its flags. An out-of-range (OVL) reading is sent in RAW, flagged and counted, and
+ * not given to the filter; not ready: polled again at the next sample. */
+static void mag_sample(app_t *a, uint32_t t_us, imuq_raw_sample_t *r)
+{
+    app_mag_t *m = &a->mag;
+    r->has_mag = m->present ? 1u : 0u;
+    if (!m->present || !((int32_t)(t_us - m->next_poll_us) >= 0)) {
+        return;
+    }
+    int16_t c[3];
+    bool skipped;
+    qmc5883l_status_t st = qmc5883l_read(&m->dev, c, &skipped);
+    if (st == QMC5883L_NOT_READY) {
+        return;
+    }
+    m->next_poll_us = t_us + m->period_us - m->period_us / 4u; /* a little before the next reading is due */
+    if (st == QMC5883L_ERR_BUS) {
+        m->sensor = IMUQ_SENSOR_NO_RESPONSE;
+        return;
+    }
+    m->sensor = IMUQ_SENSOR_OK;
+    r->mx = c[0];
+    r->my = c[1];
+    r->mz = c[2];
+    r->mag_flags = (uint8_t)(skipped ? IMUQ_RAW_MAG_SKIPPED : 0u);
+    if (st == QMC5883L_OVERFLOW) {
+        r->mag_flags |= IMUQ_RAW_MAG_OVERFLOW;
+        return;
+    }
+    r->mag_flags |= IMUQ_RAW_MAG_NEW;
+    uint32_t dt = m->have_last ? t_us - m->last_t_us : 0u;
+    m->last_t_us = t_us;
+    m->have_last = true;
+#ifdef IMUQ_FW_ARITH_F32
+    imuq_vec3_f32_t ut = imuq_magcal_apply_f32(&m->magcal, imuq_mag_counts_to_ut_f32(c, m->num, m->den));
+#else
+    imuq_vec3_q16_t ut = imuq_magcal_apply_q16(&m->magcal, imuq_mag_counts_to_ut_q16(c, m->num, m->den));
+#endif
+    m->hflags = (uint16_t)(FW_HEADING(update)(&m->heading, &a->ahrs, ut, dt) & 0xFFFFu);
+    m->samples++;
+}
+
+/* SET_MAGCAL: one part into the stage; with all parts there, the calibration is applied (from the next reading on). */
+static uint8_t magcal_part(app_t *a, const link_cmd_t *f)
+{
+    imuq_magcal_part_t c;
+    if (imuq_unpack_magcal_part(f->payload, f->len, &c) != 0) {
+        return IMUQ_ACK_BAD_ARG;
+    }
+    app_mag_t *m = &a->mag;
+    for (unsigned i = 0; i < 3u; i++) {
+        m->cal_stage[3u * c.part + i] = c.v[i];
+    }
+    m->cal_parts = (uint8_t)(m->cal_parts | (1u << c.part));
+    if (m->cal_parts == (1u << IMUQ_MAGCAL_PARTS) - 1u) {
+        for (unsigned i = 0; i < 12u; i++) {
+            m->cal[i] = m->cal_stage[i];
+        }
+        m->cal_parts = 0;
+        magcal_load(m);
+    }
+    return IMUQ_ACK_OK;
 }
 
 /* ---- commands ---- */
@@ -273,6 +422,9 @@ static void handle_command(app_t *a, const link_cmd_t *f)
         if (imuq_unpack_u8(f->payload, f->len, &v8) != 0 || v8 > 1u) {
             res = IMUQ_ACK_BAD_ARG;
         }
+        break;
+    case IMUQ_FT_SET_MAGCAL:
+        res = magcal_part(a, f);
         break;
     default:
         res = IMUQ_ACK_UNKNOWN;
@@ -327,19 +479,20 @@ static bool read_sensor(app_t *a, imuq_raw_t *raw)
 
 /* 3. The frames of the sample stamped t_us: RAW (the counts the filter got), ORIENTATION every decim samples,
  * STATUS once a second; the filter's outputs in the wire's formats come from the library (get_output). */
-static void send_frames(app_t *a, uint32_t t_us, const imuq_raw_t *raw)
+static void send_frames(app_t *a, const imuq_raw_sample_t *rs)
 {
+    const uint32_t t_us = rs->t_us;
     if (!a->streaming) {
         return;
     }
     if (a->frame_mask & IMUQ_SEL_RAW) {
-        imuq_raw_sample_t r = {t_us, raw->ax, raw->ay, raw->az, raw->gx, raw->gy, raw->gz};
+        const imuq_raw_sample_t r = *rs;
         if (a->link.text_mode) {
             char line[IMUQ_TEXT_LINE_MAX];
             size_t n = imuq_text_raw(&r, line, sizeof line);
             (void)link_send_line(&a->link, line, n, LINK_PERIODIC);
         } else {
-            uint8_t buf[IMUQ_RAW_LEN];
+            uint8_t buf[IMUQ_RAW_MAG_LEN];
             size_t n = imuq_pack_raw(&r, buf, sizeof buf);
             (void)link_send(&a->link, IMUQ_FT_RAW, buf, n, LINK_PERIODIC);
         }
@@ -349,6 +502,18 @@ static void send_frames(app_t *a, uint32_t t_us, const imuq_raw_t *raw)
         imuq_ahrs_output_t out;
         FW_AHRS(get_output)(&a->ahrs, &out);
         imuq_orientation_t o = {t_us, out.q, (uint16_t)(out.flags & 0xFFFFu)};
+        if (a->mag.present) { /* 9-axis: the 6-axis attitude turned by the heading (the 6-axis one, bit for bit,
+                                 until the heading has a field) */
+#ifdef IMUQ_FW_ARITH_F32
+            imuq_quat_f32_t q9 = FW_HEADING(get_quat)(&a->mag.heading, &a->ahrs);
+            o.q.w = imuq_f32_to_q16(q9.w);
+            o.q.x = imuq_f32_to_q16(q9.x);
+            o.q.y = imuq_f32_to_q16(q9.y);
+            o.q.z = imuq_f32_to_q16(q9.z);
+#else
+            o.q = FW_HEADING(get_quat)(&a->mag.heading, &a->ahrs);
+#endif
+        }
         if (a->link.text_mode) {
             char line[IMUQ_TEXT_LINE_MAX];
             size_t n = imuq_text_orientation(&o, line, sizeof line);
@@ -381,8 +546,10 @@ static void process_sample(app_t *a, uint32_t t_us)
     calibration_open(a, t_us);
     (void)FW_AHRS(update_raw)(&a->ahrs, raw, dt);
     a->samples++;
+    imuq_raw_sample_t rs = {t_us, raw.ax, raw.ay, raw.az, raw.gx, raw.gy, raw.gz, 0, 0, 0, 0u, 0u};
+    mag_sample(a, t_us, &rs);
     uint32_t c2 = hal_ticks();
-    send_frames(a, t_us, &raw);
+    send_frames(a, &rs);
     calibration_close(a, t_us);
     uint32_t c3 = hal_ticks();
     a->cost.samples++;
@@ -454,6 +621,9 @@ void app_run(app_t *a)
     a->cal_pending = 0;
     a->cal_delay = 0;
     a->missed = 0;
+    a->mag.present = false;
+    a->mag.dev.chip_id = 0;
+    a->mag.dev.i2c_errors = a->mag.dev.overflows = a->mag.dev.skipped = 0;
     filter_start(a); /* a defined filter state for STATUS before the sensor is first up */
 
     /* The sensor powers up with the board: no access before its start-up time (hal_micros counts from hal_init,
@@ -464,7 +634,9 @@ void app_run(app_t *a)
     }
     hal_watchdog_kick();
     bool ok = sensor_bringup(a);
+    mag_init(&a->mag);
     send_hello(a, IMUQ_HELLO_BOOT);
+    mag_report(a);
     if (ok) {
         sensor_ready(a);
     } else {

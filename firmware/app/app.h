@@ -8,7 +8,9 @@
 
 #include "link.h"
 #include "mpu6050.h"
+#include "qmc5883l.h"
 #include "imuq/convention.h"
+#include "imuq/magcal.h"
 #include "imuq/version.h"
 
 /* The filter twin, chosen at build time: IMUQ_FW_ARITH_F32 selects the float one (the stm32f411's default: it has an
@@ -19,13 +21,21 @@
 #error "IMUQ_FW_ARITH_F32 on a Cortex-M0: the M0 board runs the Q16 filter only"
 #endif
 #include "imuq/ahrs_f32.h"
+#include "imuq/heading_f32.h"
 #define FW_AHRS(fn) imuq_ahrs_##fn##_f32
+#define FW_HEADING(fn) imuq_heading_##fn##_f32
 typedef imuq_ahrs_f32_t fw_ahrs_t;
+typedef imuq_heading_f32_t fw_heading_t;
+typedef imuq_magcal_f32_t fw_magcal_t;
 #define FW_ARITH IMUQ_ARITH_F32
 #else
 #include "imuq/ahrs_q16.h"
+#include "imuq/heading_q16.h"
 #define FW_AHRS(fn) imuq_ahrs_##fn##_q16
+#define FW_HEADING(fn) imuq_heading_##fn##_q16
 typedef imuq_ahrs_q16_t fw_ahrs_t;
+typedef imuq_heading_q16_t fw_heading_t;
+typedef imuq_magcal_q16_t fw_magcal_t;
 #define FW_ARITH IMUQ_ARITH_Q16
 #endif
 
@@ -72,6 +82,26 @@ typedef struct {
     uint32_t read, filter, frame; /* sums of ticks */
 } app_cost_t;
 
+/* The magnetometer beside the MPU-6050 (a QMC5883L at 0x0D, polled at its own rate): found or not at boot. */
+typedef struct {
+    qmc5883l_t dev;
+    qmc5883l_config_t cfg;
+    bool present;         /* answered with its chip id at boot: the device runs 9-axis */
+    uint8_t sensor;       /* IMUQ_SENSOR_* of its last access */
+    uint32_t num, den;    /* counts -> uT */
+    uint32_t period_us;   /* output data period */
+    uint32_t next_poll_us; /* polled from this sample time on, each sample, until a reading comes */
+    uint32_t last_t_us;   /* time of the last reading given to the heading filter */
+    bool have_last;
+    uint32_t samples;     /* readings given to the heading filter */
+    uint16_t hflags;      /* heading flags of the last update */
+    int32_t cal[12];      /* the calibration in use, wire format (offset uT, matrix row-major; Q16.16) */
+    int32_t cal_stage[12]; /* SET_MAGCAL parts received since the last one applied */
+    uint8_t cal_parts;    /* bit k: part k is in cal_stage */
+    fw_magcal_t magcal;   /* cal in the library's form */
+    fw_heading_t heading; /* the library's heading state beside the 6-axis filter */
+} app_mag_t;
+
 typedef struct {
     link_t link;
     mpu6050_t imu;
@@ -94,6 +124,7 @@ typedef struct {
     uint32_t bad_reads;   /* consecutive failed burst reads */
     uint32_t retry_at_us; /* next bring-up attempt while the sensor is missing */
     uint32_t drdy_deadline_us; /* data-ready must arrive before this while the sensor is up */
+    app_mag_t mag;
     app_cost_t cost;
 } app_t;
 

@@ -80,11 +80,11 @@ bool link_send_line(link_t *l, const char *line, size_t len, link_class_t c)
 bool link_log(link_t *l, const char *msg, link_class_t c)
 {
     size_t n = 0;
-    while (msg[n] != '\0' && n < LINK_MAX_PAYLOAD) {
+    while (msg[n] != '\0' && n < LINK_MAX_TEXT) {
         n++;
     }
     if (l->text_mode) {
-        char line[LINK_MAX_PAYLOAD + 4u];
+        char line[LINK_MAX_TEXT + 4u];
         line[0] = '#';
         line[1] = ' ';
         for (size_t i = 0; i < n; i++) {

@@ -10,15 +10,20 @@
 
 #include "imuq/frame.h"
 
-/* Longest payload the device sends (HELLO with a 32-byte board name; text lines are cut to it). */
-#define LINK_MAX_PAYLOAD (IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX + 48u)
+/* Longest payload the device sends (STATUS with the magnetometer part; HELLO with a 32-byte board name and its
+ * magnetometer part is 104). */
+#define LINK_MAX_PAYLOAD IMUQ_STATUS_MAG_LEN
+/* Longest log message (TEXT frames, "# " lines): longer ones are cut to it. */
+#define LINK_MAX_TEXT (IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX + 48u)
 /* TX bytes kept free for answers: an ACK, a HELLO and a STATUS (QUERY's answer). Periodic frames are queued only
  * while this much stays free after them, so a command is answered as soon as the UART has sent that much. */
 #define LINK_ANSWER_MAX                                                                                    \
-    (IMUQ_FRAME_WIRE_LEN(IMUQ_ACK_LEN) + IMUQ_FRAME_WIRE_LEN(IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX) +             \
-     IMUQ_FRAME_WIRE_LEN(IMUQ_STATUS_LEN) + 1u)
+    (IMUQ_FRAME_WIRE_LEN(IMUQ_ACK_LEN) +                                                                  \
+     IMUQ_FRAME_WIRE_LEN(IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX + IMUQ_HELLO_MAG_LEN) +                        \
+     IMUQ_FRAME_WIRE_LEN(IMUQ_STATUS_MAG_LEN) + 1u)
 #define LINK_CMD_QUEUE 16u  /* commands waiting for the thread (a power of two): a burst of 16 is never dropped */
-#define LINK_CMD_PAYLOAD 8u /* payload bytes kept per command (the longest command has 2; the rest is ignored) */
+#define LINK_CMD_PAYLOAD IMUQ_SET_MAGCAL_LEN /* payload bytes kept per command (the longest, SET_MAGCAL, has 13; the
+                                                rest is ignored) */
 
 /* Which TX budget a frame uses: periodic frames (samples, orientation, periodic STATUS, log lines) leave
  * LINK_ANSWER_MAX free, answers to commands may use it. */
@@ -56,7 +61,7 @@ bool link_send(link_t *l, uint8_t type, const uint8_t *payload, size_t len, link
 /* Queues a text line as it is (text mode); false when dropped (counted). */
 bool link_send_line(link_t *l, const char *line, size_t len, link_class_t c);
 /* A TEXT frame (binary mode) or a "# ..." line (text mode) with the NUL-terminated message (cut to
- * LINK_MAX_PAYLOAD bytes). */
+ * LINK_MAX_TEXT bytes). */
 bool link_log(link_t *l, const char *msg, link_class_t c);
 /* Switches between text lines and binary frames; after text mode the first binary frame starts with a 0x00, so it
  * is not glued to the last line. */

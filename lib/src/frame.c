@@ -287,7 +287,7 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
 {
     size_t blen = h->board_len > IMUQ_BOARD_NAME_MAX ? IMUQ_BOARD_NAME_MAX : h->board_len;
     size_t i;
-    if (cap < IMUQ_HELLO_LEN + blen) {
+    if (cap < IMUQ_HELLO_LEN + blen + (h->has_mag_info ? IMUQ_HELLO_MAG_LEN : 0u)) {
         return 0;
     }
     out[0] = h->protocol_version;
@@ -306,6 +306,18 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
     for (i = 0; i < blen; i++) {
         out[IMUQ_HELLO_LEN + i] = (uint8_t)h->board[i];
     }
+    if (h->has_mag_info) {
+        uint8_t *m = &out[IMUQ_HELLO_LEN + blen];
+        m[0] = h->mag_chip;
+        m[1] = h->mag_id;
+        imuq_put_u16le(&m[2], h->mag_rate_hz);
+        imuq_put_u16le(&m[4], h->mag_num);
+        imuq_put_u16le(&m[6], h->mag_den);
+        for (i = 0; i < 12u; i++) {
+            put_i32(&m[8u + 4u * i], h->mag_cal[i]);
+        }
+        return IMUQ_HELLO_LEN + blen + IMUQ_HELLO_MAG_LEN;
+    }
     return IMUQ_HELLO_LEN + blen;
 }
 
@@ -319,6 +331,25 @@ int imuq_unpack_hello(const uint8_t *p, size_t len, imuq_hello_t *h)
     blen = p[15];
     if (blen > IMUQ_BOARD_NAME_MAX || IMUQ_HELLO_LEN + blen > len) {
         return -1;
+    }
+    {
+        /* every byte, padding included: a struct unpacked twice from the same bytes compares equal */
+        unsigned char *z = (unsigned char *)h;
+        for (i = 0; i < sizeof *h; i++) {
+            z[i] = 0;
+        }
+    }
+    if (len >= IMUQ_HELLO_LEN + blen + IMUQ_HELLO_MAG_LEN) {
+        const uint8_t *m = &p[IMUQ_HELLO_LEN + blen];
+        h->has_mag_info = 1u;
+        h->mag_chip = m[0];
+        h->mag_id = m[1];
+        h->mag_rate_hz = imuq_get_u16le(&m[2]);
+        h->mag_num = imuq_get_u16le(&m[4]);
+        h->mag_den = imuq_get_u16le(&m[6]);
+        for (i = 0; i < 12u; i++) {
+            h->mag_cal[i] = get_i32(&m[8u + 4u * i]);
+        }
     }
     h->protocol_version = p[0];
     h->fw_major = p[1];
@@ -369,7 +400,7 @@ int imuq_unpack_orientation(const uint8_t *p, size_t len, imuq_orientation_t *o)
 
 size_t imuq_pack_raw(const imuq_raw_sample_t *r, uint8_t *out, size_t cap)
 {
-    if (cap < IMUQ_RAW_LEN) {
+    if (cap < (r->has_mag ? IMUQ_RAW_MAG_LEN : IMUQ_RAW_LEN)) {
         return 0;
     }
     imuq_put_u32le(&out[0], r->t_us);
@@ -379,6 +410,13 @@ size_t imuq_pack_raw(const imuq_raw_sample_t *r, uint8_t *out, size_t cap)
     put_i16(&out[10], r->gx);
     put_i16(&out[12], r->gy);
     put_i16(&out[14], r->gz);
+    if (r->has_mag) {
+        put_i16(&out[16], r->mx);
+        put_i16(&out[18], r->my);
+        put_i16(&out[20], r->mz);
+        out[22] = r->mag_flags;
+        return IMUQ_RAW_MAG_LEN;
+    }
     return IMUQ_RAW_LEN;
 }
 
@@ -394,12 +432,18 @@ int imuq_unpack_raw(const uint8_t *p, size_t len, imuq_raw_sample_t *r)
     r->gx = get_i16(&p[10]);
     r->gy = get_i16(&p[12]);
     r->gz = get_i16(&p[14]);
+    r->has_mag = len >= IMUQ_RAW_MAG_LEN ? 1u : 0u;
+    r->mx = r->has_mag ? get_i16(&p[16]) : 0;
+    r->my = r->has_mag ? get_i16(&p[18]) : 0;
+    r->mz = r->has_mag ? get_i16(&p[20]) : 0;
+    r->mag_flags = r->has_mag ? p[22] : 0u;
     return 0;
 }
 
 size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap)
 {
-    size_t len = s->has_losses ? IMUQ_STATUS_LEN : IMUQ_STATUS_V1_LEN;
+    size_t len = s->has_losses ? (s->has_mag ? IMUQ_STATUS_MAG_LEN : IMUQ_STATUS_LEN) : IMUQ_STATUS_V1_LEN;
+    unsigned i;
     if (cap < len) {
         return 0;
     }
@@ -420,12 +464,25 @@ size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap)
         imuq_put_u32le(&out[44], s->losses.cmd_dropped);
         imuq_put_u32le(&out[48], s->losses.cmd_received);
         imuq_put_u32le(&out[52], s->losses.missed_samples);
+        if (s->has_mag) {
+            out[56] = s->mag_sensor;
+            out[57] = 0;
+            imuq_put_u16le(&out[58], s->heading_flags);
+            imuq_put_u32le(&out[60], s->mag_samples);
+            imuq_put_u32le(&out[64], s->mag_overflows);
+            imuq_put_u32le(&out[68], s->mag_skipped);
+            imuq_put_u32le(&out[72], s->mag_errors);
+            for (i = 0; i < 12u; i++) {
+                put_i32(&out[76u + 4u * i], s->mag_cal[i]);
+            }
+        }
     }
     return len;
 }
 
 int imuq_unpack_status(const uint8_t *p, size_t len, imuq_status_t *s)
 {
+    unsigned i;
     if (len < IMUQ_STATUS_V1_LEN) {
         return -1;
     }
@@ -446,6 +503,16 @@ int imuq_unpack_status(const uint8_t *p, size_t len, imuq_status_t *s)
     s->losses.cmd_dropped = s->has_losses ? imuq_get_u32le(&p[44]) : 0u;
     s->losses.cmd_received = s->has_losses ? imuq_get_u32le(&p[48]) : 0u;
     s->losses.missed_samples = s->has_losses ? imuq_get_u32le(&p[52]) : 0u;
+    s->has_mag = len >= IMUQ_STATUS_MAG_LEN ? 1u : 0u;
+    s->mag_sensor = s->has_mag ? p[56] : 0u;
+    s->heading_flags = s->has_mag ? imuq_get_u16le(&p[58]) : 0u;
+    s->mag_samples = s->has_mag ? imuq_get_u32le(&p[60]) : 0u;
+    s->mag_overflows = s->has_mag ? imuq_get_u32le(&p[64]) : 0u;
+    s->mag_skipped = s->has_mag ? imuq_get_u32le(&p[68]) : 0u;
+    s->mag_errors = s->has_mag ? imuq_get_u32le(&p[72]) : 0u;
+    for (i = 0; i < 12u; i++) {
+        s->mag_cal[i] = s->has_mag ? get_i32(&p[76u + 4u * i]) : 0;
+    }
     return 0;
 }
 
@@ -468,6 +535,30 @@ int imuq_unpack_ack(const uint8_t *p, size_t len, imuq_ack_t *a)
     a->cmd_type = p[0];
     a->result = p[1];
     a->cmd_seq = imuq_get_u16le(&p[2]);
+    return 0;
+}
+
+size_t imuq_pack_magcal_part(const imuq_magcal_part_t *c, uint8_t *out, size_t cap)
+{
+    if (cap < IMUQ_SET_MAGCAL_LEN) {
+        return 0;
+    }
+    out[0] = c->part;
+    put_i32(&out[1], c->v[0]);
+    put_i32(&out[5], c->v[1]);
+    put_i32(&out[9], c->v[2]);
+    return IMUQ_SET_MAGCAL_LEN;
+}
+
+int imuq_unpack_magcal_part(const uint8_t *p, size_t len, imuq_magcal_part_t *c)
+{
+    if (len < IMUQ_SET_MAGCAL_LEN || p[0] >= IMUQ_MAGCAL_PARTS) {
+        return -1;
+    }
+    c->part = p[0];
+    c->v[0] = get_i32(&p[1]);
+    c->v[1] = get_i32(&p[5]);
+    c->v[2] = get_i32(&p[9]);
     return 0;
 }
 

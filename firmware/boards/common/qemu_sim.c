@@ -1,11 +1,13 @@
-/* qemu_sim: what the QEMU boards share: SysTick as the 1 kHz tick that drives the simulated MPU-6050 and the
- * microsecond clock, the I2C bus in front of the model, data-ready, exit through semihosting. */
+/* qemu_sim: what the QEMU boards share: SysTick as the 1 kHz tick that drives the simulated MPU-6050 (and the
+ * simulated QMC5883L magnetometer beside it on the bus) and the microsecond clock, the I2C bus in front of the
+ * models, data-ready, exit through semihosting. */
 #include "qemu_sim.h"
 
 #include "cortexm.h"
 #include "data_ready.h"
 #include "hal.h"
 #include "mpu6050_model.h"
+#include "qmc5883l_model.h"
 #include "semihost.h"
 #include "sim_profiles.h"
 
@@ -42,6 +44,29 @@ typedef char sim_mount_is_a_rotation[(SIM_ABS_(SIM_MOUNT_X) + SIM_ABS_(SIM_MOUNT
                                       SIM_ABS_(SIM_MOUNT_X) * SIM_ABS_(SIM_MOUNT_Y) * SIM_ABS_(SIM_MOUNT_Z) == 6 &&
                                       (SIM_EVEN_ ? 1 : 0) == ((SIM_MOUNT_X) * (SIM_MOUNT_Y) * (SIM_MOUNT_Z) > 0 ? 1 : 0))
                                          ? 1 : -1];
+/* The magnetometer (firmware/sim/qmc5883l_model.c) at its address 0x0D; SIM_MAG=0 builds a board without one
+ * (every transfer to 0x0D NACKs: the firmware stays 6-axis and says so in HELLO). Its field: the Earth's, 50 uT,
+ * inclination 60 deg (down), declination +5 deg (east), in ENU nT; a magnet on the board (body axes, nT) from model
+ * ms SIM_MAG_DIST_ON_MS to SIM_MAG_DIST_OFF_MS (equal: none); noise in counts. */
+#ifndef SIM_MAG
+#define SIM_MAG 1
+#endif
+#ifndef SIM_MAG_DIST_ON_MS
+#define SIM_MAG_DIST_ON_MS 0u
+#endif
+#ifndef SIM_MAG_DIST_OFF_MS
+#define SIM_MAG_DIST_OFF_MS 0u
+#endif
+#ifndef SIM_MAG_DIST_NT
+#define SIM_MAG_DIST_NT {60000, -40000, 30000} /* 78 uT: the norm and the dip change at every attitude */
+#endif
+#ifndef SIM_MAG_NOISE
+#define SIM_MAG_NOISE 4u /* counts: +-0.13 uT at +-8 G */
+#endif
+#define SIM_MAG_ADDR 0x0Du
+static const qmc5883l_field_t g_mag_field = {{2179, 24905, -43301}, SIM_MAG_DIST_NT, SIM_MAG_DIST_ON_MS,
+                                             SIM_MAG_DIST_OFF_MS, SIM_MAG_NOISE, 777u};
+
 #ifndef SIM_HANG_AT_MS
 #define SIM_HANG_AT_MS 0u /* > 0: the first bus transfer from this model ms on never returns (once per power-on) */
 #endif
@@ -61,6 +86,7 @@ typedef struct {
     volatile uint32_t state;
     uint32_t hung; /* SIM_HANG_AT_MS has struck since power-on */
     mpu6050_model_t model;
+    qmc5883l_model_t mag;
 } sim_keep_t;
 static sim_keep_t g_keep __attribute__((section(".noinit")));
 static volatile uint32_t g_ms;
@@ -80,6 +106,7 @@ void qemu_sim_init(uint32_t core_hz)
         semihost_write_u32("qemu-sim: reset; model ms", g_keep.model.steps);
     } else {
         mpu6050_model_init(&g_keep.model, &SIM_PROFILE, (uint8_t)SIM_WHOAMI, (uint32_t)SIM_STARTUP_MS);
+        qmc5883l_model_init(&g_keep.mag, &g_mag_field);
         static const int8_t mount[3] = {SIM_MOUNT_X, SIM_MOUNT_Y, SIM_MOUNT_Z};
         (void)mpu6050_model_mount(&g_keep.model, mount); /* checked at build time (sim_mount_is_a_rotation) */
         g_keep.hung = 0u;
@@ -97,6 +124,9 @@ void SysTick_Handler(void)
     g_ms = ms;
     g_keep.state = SIM_STATE_TICKING;
     bool drdy = mpu6050_model_tick(&g_keep.model);
+    if (SIM_MAG) {
+        qmc5883l_model_tick(&g_keep.mag, g_keep.model.q); /* the same body: the MPU-6050 model's true attitude */
+    }
     g_keep.state = SIM_STATE_RUNNING;
     if (drdy && !SIM_NO_INT) {
         data_ready_signal(ms * 1000u);
@@ -173,6 +203,12 @@ hal_status_t hal_i2c_write(uint8_t addr7, const uint8_t *data, size_t len, uint3
     if (len == 0u || len > HAL_I2C_MAX_LEN) {
         return HAL_ERR_ARG;
     }
+    if (SIM_MAG && addr7 == SIM_MAG_ADDR) {
+        uint32_t p = cm_primask_save();
+        (void)qmc5883l_model_write(&g_keep.mag, data, len);
+        cm_primask_restore(p);
+        return HAL_OK;
+    }
     if (addr7 != SIM_ADDR) {
         return HAL_ERR_NACK;
     }
@@ -189,6 +225,13 @@ hal_status_t hal_i2c_write_read(uint8_t addr7, const uint8_t *wdata, size_t wlen
     sim_hang();
     if (wlen == 0u || wlen > HAL_I2C_MAX_LEN || rlen == 0u || rlen > HAL_I2C_MAX_LEN) {
         return HAL_ERR_ARG;
+    }
+    if (SIM_MAG && addr7 == SIM_MAG_ADDR) {
+        uint32_t p = cm_primask_save();
+        (void)qmc5883l_model_write(&g_keep.mag, wdata, wlen);
+        (void)qmc5883l_model_read(&g_keep.mag, rdata, rlen);
+        cm_primask_restore(p);
+        return HAL_OK;
     }
     if (addr7 != SIM_ADDR) {
         return HAL_ERR_NACK;

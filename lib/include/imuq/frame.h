@@ -22,11 +22,14 @@
 extern "C" {
 #endif
 
-/** Protocol version (2): STATUS carries the device's loss counters after the 32 bytes of version 1
+/** Protocol version (3). Version 2: STATUS carries the device's loss counters after the 32 bytes of version 1
  * (IMUQ_STATUS_LEN); the device starts its output, and its first binary frame after text mode, with a 0x00.
- * Receivers of version 1 read the first 32 bytes of STATUS and ignore the rest (longer payloads are allowed by
- * version 1). */
-#define IMUQ_PROTOCOL_VERSION 2u
+ * Version 3: the magnetometer: HELLO's magnetometer part after the board name (IMUQ_HELLO_MAG_LEN: chip, scale,
+ * calibration; chip IMUQ_MAG_NONE on a 6-axis board), RAW with the magnetometer counts (IMUQ_RAW_MAG_LEN, from a
+ * board with a magnetometer), STATUS with the magnetometer part (IMUQ_STATUS_MAG_LEN, idem), the SET_MAGCAL
+ * command. Every addition is at the end of a payload: a receiver of an older version reads what it knows and
+ * ignores the rest (longer payloads are allowed since version 1). */
+#define IMUQ_PROTOCOL_VERSION 3u
 
 #define IMUQ_FRAME_HEADER_LEN 3u    /**< bytes of type + seq */
 #define IMUQ_FRAME_CRC_LEN 2u       /**< bytes of the CRC */
@@ -57,7 +60,8 @@ enum {
     IMUQ_FT_CALIBRATE = 0x85,    /**< command: gyro bias calibration, u16 ms (0: device default) */
     IMUQ_FT_RESET = 0x86,        /**< command: reboot; a boot HELLO follows (no payload) */
     IMUQ_FT_QUERY = 0x87,        /**< command: answered by ACK, HELLO (reason query), STATUS */
-    IMUQ_FT_SET_TEXT_MODE = 0x88 /**< command: 0 binary frames, 1 plain-text lines (u8) */
+    IMUQ_FT_SET_TEXT_MODE = 0x88, /**< command: 0 binary frames, 1 plain-text lines (u8) */
+    IMUQ_FT_SET_MAGCAL = 0x89    /**< command: one part of the magnetometer calibration (imuq_magcal_part_t) */
 };
 
 /* Payload sizes (fixed part; receivers accept longer payloads and ignore the extra bytes). */
@@ -72,6 +76,11 @@ enum {
 #define IMUQ_SET_FRAMES_LEN 2u    /**< SET_FRAMES payload (u16 mask) */
 #define IMUQ_CALIBRATE_LEN 2u     /**< CALIBRATE payload (u16 ms) */
 #define IMUQ_SET_TEXT_MODE_LEN 1u /**< SET_TEXT_MODE payload (u8) */
+#define IMUQ_HELLO_MAG_LEN 56u    /**< protocol 3: HELLO's magnetometer part, after the board name */
+#define IMUQ_RAW_MAG_LEN 23u      /**< protocol 3: RAW with the magnetometer (IMUQ_RAW_LEN + 7) */
+#define IMUQ_STATUS_MAG_LEN 124u  /**< protocol 3: STATUS with the magnetometer part (IMUQ_STATUS_LEN + 68) */
+#define IMUQ_SET_MAGCAL_LEN 13u   /**< SET_MAGCAL payload: part u8, 3 x i32 Q16.16 */
+#define IMUQ_MAGCAL_PARTS 4u      /**< SET_MAGCAL parts: 0 the offset, 1..3 the matrix rows */
 
 /* Frame selection mask bits (SET_FRAMES, HELLO.frame_mask): which periodic frames the device streams. */
 #define IMUQ_SEL_ORIENTATION 0x0001u /**< stream ORIENTATION frames */
@@ -85,6 +94,15 @@ enum {
 /* HELLO.reason */
 #define IMUQ_HELLO_BOOT 0u  /**< sent unsolicited after reset: the sequence number restarts at 0 */
 #define IMUQ_HELLO_QUERY 1u /**< answer to QUERY */
+/* HELLO.mag_chip: the magnetometer the device reads */
+#define IMUQ_MAG_NONE 0u     /**< HELLO.mag_chip: no magnetometer: the device runs 6-axis */
+#define IMUQ_MAG_QMC5883L 1u /**< HELLO.mag_chip: QST QMC5883L at 0x0D (GY-271, GY-87) */
+#define IMUQ_MAG_AK8963 2u   /**< HELLO.mag_chip: AK8963 of an MPU-9250 (bypass mode) */
+/* RAW.mag_flags: what the magnetometer gave at this sample */
+#define IMUQ_RAW_MAG_NEW 0x01u      /**< RAW.mag_flags: a new reading (mx..mz), given to the heading filter */
+#define IMUQ_RAW_MAG_OVERFLOW 0x02u /**< RAW.mag_flags: a new reading the chip flagged out of range (clipped):
+                                         not given to the filter */
+#define IMUQ_RAW_MAG_SKIPPED 0x04u  /**< RAW.mag_flags: the chip overwrote a reading unread before this one */
 /* STATUS.sensor */
 #define IMUQ_SENSOR_OK 0u          /**< STATUS.sensor: ok */
 #define IMUQ_SENSOR_NO_RESPONSE 1u /**< STATUS.sensor: no response (I2C) */
@@ -181,6 +199,13 @@ typedef struct {
     uint8_t reason;           /**< IMUQ_HELLO_BOOT or IMUQ_HELLO_QUERY */
     uint8_t board_len;        /**< 0..IMUQ_BOARD_NAME_MAX (pack clamps a larger value to IMUQ_BOARD_NAME_MAX) */
     char board[IMUQ_BOARD_NAME_MAX]; /**< ASCII, not NUL-terminated (board_len bytes; unpack zero-fills the rest) */
+    uint8_t has_mag_info;     /**< 1: the magnetometer part below is sent / was received (protocol 3) */
+    uint8_t mag_chip;         /**< IMUQ_MAG_*: IMUQ_MAG_NONE on a 6-axis board */
+    uint8_t mag_id;           /**< the chip id read (0xFF for a QMC5883L), 0 if none */
+    uint16_t mag_rate_hz;     /**< magnetometer output data rate, Hz */
+    uint16_t mag_num;         /**< counts -> uT = counts x mag_num / mag_den (imuq_mag_counts_to_ut_q16) */
+    uint16_t mag_den;         /**< (see mag_num) */
+    int32_t mag_cal[12];      /**< calibration in use: offset x, y, z (uT) then the 3x3 matrix row-major, Q16.16 */
 } imuq_hello_t;
 
 /** ORIENTATION payload (IMUQ_ORIENTATION_LEN bytes). */
@@ -190,7 +215,8 @@ typedef struct {
     uint16_t flags; /**< filter flags (low 16 bits of the filter's flag word) */
 } imuq_orientation_t;
 
-/** RAW payload (IMUQ_RAW_LEN bytes): MPU-6050 counts, chip axes, as read from the data burst. */
+/** RAW payload (IMUQ_RAW_LEN bytes; IMUQ_RAW_MAG_LEN with the magnetometer): MPU-6050 counts in body axes (after
+ * the firmware's mounting), then (protocol 3) the magnetometer's counts, chip axes, and mag_flags. */
 typedef struct {
     uint32_t t_us; /**< sample timestamp, microseconds since boot, wraps modulo 2^32 */
     int16_t ax;    /**< accelerometer x, counts */
@@ -199,6 +225,11 @@ typedef struct {
     int16_t gx;    /**< gyro x, counts */
     int16_t gy;    /**< gyro y, counts */
     int16_t gz;    /**< gyro z, counts */
+    int16_t mx;    /**< magnetometer x, counts (0 unless mag_flags has NEW or OVERFLOW) */
+    int16_t my;    /**< magnetometer y, counts */
+    int16_t mz;    /**< magnetometer z, counts */
+    uint8_t mag_flags; /**< IMUQ_RAW_MAG_* bits */
+    uint8_t has_mag;   /**< 1: mx..mag_flags are sent / were received (IMUQ_RAW_MAG_LEN bytes); 0: 16 bytes */
 } imuq_raw_sample_t;
 
 /** What the device lost, counted since boot (every counter wraps modulo 2^32): STATUS bytes 32..55 (protocol 2). */
@@ -224,6 +255,15 @@ typedef struct {
     uint8_t has_losses;       /**< 1: losses below is sent / was received (IMUQ_STATUS_LEN bytes); 0: the 32-byte
                                  payload of protocol 1 (pack writes IMUQ_STATUS_V1_LEN, unpack zeroes losses) */
     imuq_losses_t losses;     /**< the loss counters (protocol 2) */
+    uint8_t has_mag;          /**< 1: the magnetometer part below is sent / was received (IMUQ_STATUS_MAG_LEN
+                                 bytes; needs has_losses); 0: not */
+    uint8_t mag_sensor;       /**< IMUQ_SENSOR_* of the magnetometer */
+    uint16_t heading_flags;   /**< the heading module's flags after its last update (IMUQ_HEADING_FLAG_*) */
+    uint32_t mag_samples;     /**< magnetometer readings given to the heading filter */
+    uint32_t mag_overflows;   /**< readings the chip flagged out of range (not given to the filter) */
+    uint32_t mag_skipped;     /**< readings the chip overwrote unread (its DOR flag) */
+    uint32_t mag_errors;      /**< failed I2C transactions with the magnetometer */
+    int32_t mag_cal[12];      /**< calibration in use: offset x, y, z (uT) then the matrix row-major, Q16.16 */
 } imuq_status_t;
 
 /** ACK payload (IMUQ_ACK_LEN bytes). */
@@ -233,22 +273,36 @@ typedef struct {
     uint16_t cmd_seq; /**< the command frame's sequence number */
 } imuq_ack_t;
 
-/** HELLO: IMUQ_HELLO_LEN + board_len (clamped to IMUQ_BOARD_NAME_MAX) bytes; 0 if cap is too small. */
+/** HELLO: IMUQ_HELLO_LEN + board_len (clamped to IMUQ_BOARD_NAME_MAX) bytes, + IMUQ_HELLO_MAG_LEN if has_mag_info;
+ * 0 if cap is too small. */
 size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap);
-/** HELLO: 0, or -1 if len < IMUQ_HELLO_LEN, board_len > IMUQ_BOARD_NAME_MAX or the name runs past len. */
+/** HELLO: 0, or -1 if len < IMUQ_HELLO_LEN, board_len > IMUQ_BOARD_NAME_MAX or the name runs past len;
+ * has_mag_info = the magnetometer part follows the name whole (else it and the mag fields are 0). */
 int imuq_unpack_hello(const uint8_t *p, size_t len, imuq_hello_t *h);
 /** ORIENTATION: IMUQ_ORIENTATION_LEN bytes; 0 if cap is too small. */
 size_t imuq_pack_orientation(const imuq_orientation_t *o, uint8_t *out, size_t cap);
 /** ORIENTATION: 0, or -1 if len < IMUQ_ORIENTATION_LEN. */
 int imuq_unpack_orientation(const uint8_t *p, size_t len, imuq_orientation_t *o);
-/** RAW: IMUQ_RAW_LEN bytes; 0 if cap is too small. */
+/** RAW: IMUQ_RAW_MAG_LEN bytes if has_mag, else IMUQ_RAW_LEN; 0 if cap is too small. */
 size_t imuq_pack_raw(const imuq_raw_sample_t *r, uint8_t *out, size_t cap);
-/** RAW: 0, or -1 if len < IMUQ_RAW_LEN. */
+/** RAW: 0, or -1 if len < IMUQ_RAW_LEN; has_mag = len >= IMUQ_RAW_MAG_LEN (else the mag fields are 0). */
 int imuq_unpack_raw(const uint8_t *p, size_t len, imuq_raw_sample_t *r);
-/** STATUS: IMUQ_STATUS_LEN bytes if has_losses (any non-zero), else IMUQ_STATUS_V1_LEN; 0 if cap is too small. */
+/** STATUS: IMUQ_STATUS_MAG_LEN bytes if has_losses and has_mag, IMUQ_STATUS_LEN if has_losses, else
+ * IMUQ_STATUS_V1_LEN; 0 if cap is too small. */
 size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap);
-/** STATUS: 0, or -1 if len < IMUQ_STATUS_V1_LEN; has_losses = len >= IMUQ_STATUS_LEN (else losses zeroed). */
+/** STATUS: 0, or -1 if len < IMUQ_STATUS_V1_LEN; has_losses = len >= IMUQ_STATUS_LEN (else losses zeroed),
+ * has_mag = len >= IMUQ_STATUS_MAG_LEN (else the mag fields are 0). */
 int imuq_unpack_status(const uint8_t *p, size_t len, imuq_status_t *s);
+/** One SET_MAGCAL command: part 0 sets the offset (uT), parts 1..3 the matrix rows 0..2, Q16.16; the device
+ * applies the calibration when it holds all IMUQ_MAGCAL_PARTS parts received since the last one it applied. */
+typedef struct {
+    uint8_t part;     /**< 0..IMUQ_MAGCAL_PARTS - 1 */
+    int32_t v[3];     /**< the offset or the matrix row, Q16.16 */
+} imuq_magcal_part_t;
+/** SET_MAGCAL: IMUQ_SET_MAGCAL_LEN bytes; 0 if cap is too small. */
+size_t imuq_pack_magcal_part(const imuq_magcal_part_t *c, uint8_t *out, size_t cap);
+/** SET_MAGCAL: 0, or -1 if len < IMUQ_SET_MAGCAL_LEN or part >= IMUQ_MAGCAL_PARTS. */
+int imuq_unpack_magcal_part(const uint8_t *p, size_t len, imuq_magcal_part_t *c);
 /** ACK: IMUQ_ACK_LEN bytes; 0 if cap is too small. */
 size_t imuq_pack_ack(const imuq_ack_t *a, uint8_t *out, size_t cap);
 /** ACK: 0, or -1 if len < IMUQ_ACK_LEN. */
