@@ -9,14 +9,16 @@ Bit-compatible with the C codec (lib/include/imuq/frame.h); docs/PROTOCOL.md is 
 from __future__ import annotations
 
 import binascii
+import math
 import struct
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
-from typing import ClassVar, Dict, Iterable, List, Optional, Tuple, Type, Union
+from typing import ClassVar, Dict, Iterable, List, Optional, Sequence, Tuple, Type, Union
 
 from .devtext import clean
 
-PROTOCOL_VERSION = 2  # 2: STATUS carries the device's loss counters (bytes 32..55)
+PROTOCOL_VERSION = 3  # 2: STATUS carries the device's loss counters (bytes 32..55); 3: the magnetometer (HELLO,
+                      # RAW and STATUS parts at their ends, SET_MAGCAL)
 CRC_INIT = 0xFFFF
 CRC_POLY = 0x1021
 CRC_CHECK = 0x29B1  # CRC-16/CCITT-FALSE of b"123456789"
@@ -53,6 +55,7 @@ class FrameType(IntEnum):
     RESET = 0x86
     QUERY = 0x87
     SET_TEXT_MODE = 0x88
+    SET_MAGCAL = 0x89
 
 
 # frame selection mask bits (SET_FRAMES, Hello.frame_mask)
@@ -81,6 +84,20 @@ ACK_BAD_ARG = 1
 ACK_UNKNOWN = 2
 ACK_BUSY = 3
 ACK_NAMES = {ACK_OK: "ok", ACK_BAD_ARG: "bad argument", ACK_UNKNOWN: "unknown command", ACK_BUSY: "busy"}
+
+# protocol 3: the magnetometer
+MAG_NONE = 0
+MAG_QMC5883L = 1
+MAG_AK8963 = 2
+MAG_CHIPS = {MAG_NONE: "none", MAG_QMC5883L: "qmc5883l", MAG_AK8963: "ak8963"}
+RAW_MAG_NEW = 0x01       # a new reading, given to the heading filter
+RAW_MAG_OVERFLOW = 0x02  # a new reading the chip flagged out of range: not given to the filter
+RAW_MAG_SKIPPED = 0x04   # the chip overwrote a reading unread before this one
+HELLO_MAG_LEN = 56
+RAW_LEN = 16
+RAW_MAG_LEN = 23
+MAGCAL_PARTS = 4  # SET_MAGCAL: 0 the offset, 1..3 the matrix rows
+MAGCAL_IDENTITY = (0, 0, 0, 65536, 0, 0, 0, 65536, 0, 0, 0, 65536)  # offset uT, matrix row-major; Q16.16
 
 GYRO_RANGES_DPS = (250, 500, 1000, 2000)  # index = FS_SEL
 ACCEL_RANGES_G = (2, 4, 8, 16)  # index = AFS_SEL
@@ -266,15 +283,36 @@ class Hello:
     frame_mask: int = SEL_ORIENTATION
     reason: int = HELLO_BOOT
     board: str = ""
+    # protocol 3: the magnetometer part after the board name (None: not sent, a protocol 1/2 device)
+    mag_chip: Optional[int] = None           # MAG_*: MAG_NONE on a 6-axis board
+    mag_id: int = 0                          # the chip id read
+    mag_rate_hz: int = 0
+    mag_num: int = 0                         # counts -> uT = counts x num / den
+    mag_den: int = 0
+    mag_cal: Tuple[int, ...] = MAGCAL_IDENTITY  # offset uT x,y,z, matrix row-major; Q16.16
     seq: int = field(default=0, compare=False)
 
     FMT: ClassVar[str] = "<8BHHHBB"
+    MAG_FMT: ClassVar[str] = "<BBHHH12i"
 
     def pack(self) -> bytes:
         b = self.board.encode("latin-1")[:BOARD_NAME_MAX]
-        return struct.pack(self.FMT, self.protocol_version, self.fw_major, self.fw_minor, self.fw_patch,
-                           self.sensor_id, self.gyro_range, self.accel_range, self.arith, self.sample_rate_hz,
-                           self.output_rate_hz, self.frame_mask, self.reason, len(b)) + b
+        out = struct.pack(self.FMT, self.protocol_version, self.fw_major, self.fw_minor, self.fw_patch,
+                          self.sensor_id, self.gyro_range, self.accel_range, self.arith, self.sample_rate_hz,
+                          self.output_rate_hz, self.frame_mask, self.reason, len(b)) + b
+        if self.mag_chip is not None:
+            out += struct.pack(self.MAG_FMT, self.mag_chip, self.mag_id, self.mag_rate_hz, self.mag_num,
+                               self.mag_den, *self.mag_cal)
+        return out
+
+    @property
+    def has_mag(self) -> bool:
+        """The device reads a magnetometer (runs 9-axis)."""
+        return self.mag_chip is not None and self.mag_chip != MAG_NONE
+
+    @property
+    def mag_text(self) -> str:
+        return "n/a" if self.mag_chip is None else MAG_CHIPS.get(self.mag_chip, f"chip{self.mag_chip}")
 
     @classmethod
     def unpack(cls, p: bytes) -> "Hello":
@@ -285,7 +323,12 @@ class Hello:
         if blen > BOARD_NAME_MAX or 16 + blen > len(p):
             raise PayloadError(f"HELLO board name length {blen} does not fit")
         # the board name is data: control characters escaped (devtext), so it cannot forge a log line or a terminal
-        return cls(*v[:12], board=clean(bytes(p[16:16 + blen]).decode("latin-1")))
+        h = cls(*v[:12], board=clean(bytes(p[16:16 + blen]).decode("latin-1")))
+        if len(p) >= 16 + blen + HELLO_MAG_LEN:
+            m = struct.unpack_from(cls.MAG_FMT, p, 16 + blen)
+            h.mag_chip, h.mag_id, h.mag_rate_hz, h.mag_num, h.mag_den = m[:5]
+            h.mag_cal = tuple(m[5:])
+        return h
 
     @property
     def fw_version(self) -> str:
@@ -304,7 +347,10 @@ class Hello:
         return (f"board={self.board} fw={self.fw_version} protocol={self.protocol_version} "
                 f"sensor=0x{self.sensor_id:02x} gyro=+-{self.gyro_dps}dps accel=+-{self.accel_g}g "
                 f"sample={self.sample_rate_hz}Hz output={self.output_rate_hz}Hz arith={arith} "
-                f"frames=0x{self.frame_mask:04x} reason={HELLO_REASONS.get(self.reason, self.reason)}")
+                f"frames=0x{self.frame_mask:04x} reason={HELLO_REASONS.get(self.reason, self.reason)}" +
+                ("" if self.mag_chip is None else
+                 f" mag={self.mag_text} mag_id=0x{self.mag_id:02x} mag_rate={self.mag_rate_hz}Hz "
+                 f"mag_scale={self.mag_num}/{self.mag_den} magcal={','.join(map(str, self.mag_cal))}"))
 
 
 @dataclass
@@ -343,22 +389,41 @@ class RawSample:
     gx: int = 0
     gy: int = 0
     gz: int = 0
+    # protocol 3, from a board with a magnetometer (None: the 16-byte payload)
+    mx: int = 0
+    my: int = 0
+    mz: int = 0
+    mag_flags: Optional[int] = None  # RAW_MAG_* bits
     seq: int = field(default=0, compare=False)
     FMT: ClassVar[str] = "<I6h"
+    MAG_FMT: ClassVar[str] = "<3hB"
 
     def pack(self) -> bytes:
-        return struct.pack(self.FMT, self.t_us, self.ax, self.ay, self.az, self.gx, self.gy, self.gz)
+        out = struct.pack(self.FMT, self.t_us, self.ax, self.ay, self.az, self.gx, self.gy, self.gz)
+        if self.mag_flags is not None:
+            out += struct.pack(self.MAG_FMT, self.mx, self.my, self.mz, self.mag_flags)
+        return out
 
     @classmethod
     def unpack(cls, p: bytes) -> "RawSample":
-        if len(p) < 16:
+        if len(p) < RAW_LEN:
             raise PayloadError(f"RAW payload of {len(p)} bytes, need 16")
-        return cls(*struct.unpack_from(cls.FMT, p))
+        r = cls(*struct.unpack_from(cls.FMT, p))
+        if len(p) >= RAW_MAG_LEN:
+            r.mx, r.my, r.mz, r.mag_flags = struct.unpack_from(cls.MAG_FMT, p, RAW_LEN)
+        return r
+
+    @property
+    def mag_new(self) -> bool:
+        """This sample carries a magnetometer reading the device gave its heading filter."""
+        return self.mag_flags is not None and bool(self.mag_flags & RAW_MAG_NEW)
 
 
 LOSS_FIELDS = ("rx_overruns", "cmd_errors", "cmd_oversize", "cmd_dropped", "cmd_received", "missed_samples")
 STATUS_V1_LEN = 32
 STATUS_LEN = 56
+STATUS_MAG_LEN = 124
+MAG_STATUS_FIELDS = ("mag_sensor", "heading_flags", "mag_samples", "mag_overflows", "mag_skipped", "mag_errors")
 
 
 @dataclass
@@ -382,9 +447,22 @@ class Status:
     cmd_dropped: Optional[int] = None    # valid commands dropped unanswered (command queue full)
     cmd_received: Optional[int] = None   # valid command frames received (each ACKed or counted as dropped)
     missed_samples: Optional[int] = None  # sensor samples lost (data-ready overrun, failed or empty read)
+    # protocol 3, from a board with a magnetometer (None: not sent)
+    mag_sensor: Optional[int] = None     # SENSOR_* of the magnetometer
+    heading_flags: Optional[int] = None  # the heading module's flags after its last update
+    mag_samples: Optional[int] = None    # readings given to the heading filter
+    mag_overflows: Optional[int] = None  # readings the chip flagged out of range (not given to the filter)
+    mag_skipped: Optional[int] = None    # readings the chip overwrote unread
+    mag_errors: Optional[int] = None     # failed I2C transactions with the magnetometer
+    mag_cal: Optional[Tuple[int, ...]] = None  # calibration in use (offset, matrix; Q16.16)
     seq: int = field(default=0, compare=False)
     FMT: ClassVar[str] = "<4I3iHBB"
     LOSS_FMT: ClassVar[str] = "<6I"
+    MAG_FMT: ClassVar[str] = "<BxH4I12i"
+
+    @property
+    def has_mag(self) -> bool:
+        return self.mag_sensor is not None
 
     @property
     def has_losses(self) -> bool:
@@ -397,8 +475,11 @@ class Status:
     def pack(self) -> bytes:
         out = struct.pack(self.FMT, self.t_us, self.dropped_frames, self.i2c_errors, self.samples, self.bias_x,
                           self.bias_y, self.bias_z, self.filter_flags, self.sensor, self.state)
-        if self.has_losses:
+        if self.has_losses or self.has_mag:
             out += struct.pack(self.LOSS_FMT, *(int(getattr(self, k) or 0) for k in LOSS_FIELDS))
+        if self.has_mag:
+            out += struct.pack(self.MAG_FMT, *(int(getattr(self, k) or 0) for k in MAG_STATUS_FIELDS),
+                               *(self.mag_cal or MAGCAL_IDENTITY))
         return out
 
     @classmethod
@@ -409,6 +490,11 @@ class Status:
         if len(p) >= STATUS_LEN:
             for k, v in zip(LOSS_FIELDS, struct.unpack_from(cls.LOSS_FMT, p, STATUS_V1_LEN)):
                 setattr(st, k, v)
+        if len(p) >= STATUS_MAG_LEN:
+            m = struct.unpack_from(cls.MAG_FMT, p, STATUS_LEN)
+            for k, v in zip(MAG_STATUS_FIELDS, m[:6]):
+                setattr(st, k, v)
+            st.mag_cal = tuple(m[6:])
         return st
 
     @property
@@ -529,6 +615,45 @@ class SetTextMode:
 
 
 @dataclass
+class SetMagcal:
+    """One part of the magnetometer calibration: part 0 the offset (uT), 1..3 the matrix rows, Q16.16; the device
+    applies it when all MAGCAL_PARTS parts have arrived since the last one applied (magcal_commands)."""
+    TYPE: ClassVar[int] = FrameType.SET_MAGCAL
+    part: int = 0
+    v0: int = 0
+    v1: int = 0
+    v2: int = 0
+    seq: int = field(default=0, compare=False)
+    FMT: ClassVar[str] = "<B3i"
+
+    def pack(self) -> bytes:
+        return struct.pack(self.FMT, self.part, self.v0, self.v1, self.v2)
+
+    @classmethod
+    def unpack(cls, p: bytes) -> "SetMagcal":
+        if len(p) < 13:
+            raise PayloadError(f"SET_MAGCAL payload of {len(p)} bytes, need 13")
+        m = cls(*struct.unpack_from(cls.FMT, p))
+        if m.part >= MAGCAL_PARTS:
+            raise PayloadError(f"SET_MAGCAL part {m.part}, expected 0..{MAGCAL_PARTS - 1}")
+        return m
+
+
+def magcal_commands(offset_ut: Sequence[float], matrix: Sequence[Sequence[float]]) -> List[SetMagcal]:
+    """The SET_MAGCAL commands of a calibration m = M (m_raw - offset): the offset (uT) and the 3x3 matrix rounded
+    to Q16.16 (to nearest; ValueError beyond the int32 range or not finite)."""
+    vals = [float(x) for x in offset_ut] + [float(x) for row in matrix for x in row]
+    if len(vals) != 12:
+        raise ValueError("a magnetometer calibration is 3 offsets and a 3x3 matrix")
+    q = []
+    for x in vals:
+        if not math.isfinite(x) or not -32768.0 <= x < 32768.0:
+            raise ValueError(f"calibration value {x!r} is not finite or beyond the Q16.16 range")
+        q.append(int(math.floor(x * 65536.0 + 0.5)))
+    return [SetMagcal(k, *q[3 * k:3 * k + 3]) for k in range(MAGCAL_PARTS)]
+
+
+@dataclass
 class _Empty:
     seq: int = field(default=0, compare=False)
 
@@ -561,10 +686,10 @@ class Query(_Empty):
 
 
 Message = Union[Hello, Orientation, RawSample, Status, Text, Ack, SetRate, SetFrames, Calibrate, SetTextMode,
-                Start, Stop, Reset, Query]
+                SetMagcal, Start, Stop, Reset, Query]
 MESSAGE_TYPES: Dict[int, type] = {cls.TYPE: cls for cls in (Hello, Orientation, RawSample, Status, Text, Ack,
-                                                               SetRate, SetFrames, Calibrate, SetTextMode, Start,
-                                                               Stop, Reset, Query)}
+                                                               SetRate, SetFrames, Calibrate, SetTextMode, SetMagcal,
+                                                               Start, Stop, Reset, Query)}
 
 
 def encode_message(msg: Message, seq: int) -> bytes:

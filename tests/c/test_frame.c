@@ -370,7 +370,7 @@ static void test_payload_roundtrips(void **state)
         assert_int_equal(imuq_pack_orientation(&o, p, n - 1u), 0);
     }
     {
-        imuq_raw_sample_t s = {123456789u, -32768, 32767, -1, 0, 1, -2}, r;
+        imuq_raw_sample_t s = {123456789u, -32768, 32767, -1, 0, 1, -2, 0, 0, 0, 0u, 0u}, r;
         n = imuq_pack_raw(&s, p, sizeof p);
         assert_int_equal(n, IMUQ_RAW_LEN);
         assert_int_equal(p[4], 0x00);
@@ -387,7 +387,8 @@ static void test_payload_roundtrips(void **state)
     }
     {
         imuq_status_t s = {1u, 2u, 3u, 4u, {-5, 6, INT32_MIN}, 0xABCDu, IMUQ_SENSOR_WRONG_ID,
-                           IMUQ_STATE_STREAMING | IMUQ_STATE_CALIBRATING, 0u, {0u, 0u, 0u, 0u, 0u, 0u}}, r;
+                           IMUQ_STATE_STREAMING | IMUQ_STATE_CALIBRATING, 0u, {0u, 0u, 0u, 0u, 0u, 0u},
+                           0u, 0u, 0u, 0u, 0u, 0u, 0u, {0}}, r;
         /* protocol 1 layout: 32 bytes, no loss counters */
         n = imuq_pack_status(&s, p, sizeof p);
         assert_int_equal(n, IMUQ_STATUS_V1_LEN);
@@ -483,6 +484,119 @@ static void test_payload_roundtrips(void **state)
     }
 }
 
+/* ---- protocol 3: the magnetometer parts ---- */
+static void test_payload_magnetometer(void **state)
+{
+    uint8_t p[160];
+    size_t n, i;
+    (void)state;
+    {
+        imuq_raw_sample_t s = {7u, 1, 2, 3, 4, 5, 6, -32768, 32767, -2, IMUQ_RAW_MAG_NEW | IMUQ_RAW_MAG_SKIPPED, 1u}, r;
+        n = imuq_pack_raw(&s, p, sizeof p);
+        assert_int_equal(n, IMUQ_RAW_MAG_LEN);
+        assert_int_equal(imuq_pack_raw(&s, p, IMUQ_RAW_MAG_LEN - 1u), 0);
+        assert_int_equal(p[16], 0x00);
+        assert_int_equal(p[17], 0x80);
+        assert_int_equal(p[22], 0x05);
+        assert_int_equal(imuq_unpack_raw(p, n, &r), 0);
+        assert_int_equal(r.has_mag, 1);
+        assert_int_equal(r.mx, -32768);
+        assert_int_equal(r.my, 32767);
+        assert_int_equal(r.mz, -2);
+        assert_int_equal(r.mag_flags, 5);
+        assert_int_equal(imuq_unpack_raw(p, IMUQ_RAW_MAG_LEN - 1u, &r), 0); /* a version 2 reader's view */
+        assert_int_equal(r.has_mag, 0);
+        assert_int_equal(r.mx, 0);
+        assert_int_equal(r.mag_flags, 0);
+        assert_int_equal(r.gz, 6);
+    }
+    {
+        imuq_status_t s, r;
+        memset(&s, 0, sizeof s);
+        s.has_losses = 1u;
+        s.losses.missed_samples = 3u;
+        s.has_mag = 1u;
+        s.mag_sensor = IMUQ_SENSOR_NO_RESPONSE;
+        s.heading_flags = 0x8001u;
+        s.mag_samples = 0xFFFFFFFFu;
+        s.mag_overflows = 2u;
+        s.mag_skipped = 3u;
+        s.mag_errors = 4u;
+        for (i = 0; i < 12u; i++) {
+            s.mag_cal[i] = i == 11u ? INT32_MIN : (int32_t)i * -70000;
+        }
+        n = imuq_pack_status(&s, p, sizeof p);
+        assert_int_equal(n, IMUQ_STATUS_MAG_LEN);
+        assert_int_equal(imuq_pack_status(&s, p, IMUQ_STATUS_MAG_LEN - 1u), 0);
+        assert_int_equal(p[56], IMUQ_SENSOR_NO_RESPONSE);
+        assert_int_equal(p[58], 0x01);
+        assert_int_equal(p[59], 0x80);
+        assert_int_equal(imuq_unpack_status(p, n, &r), 0);
+        assert_int_equal(r.has_mag, 1);
+        assert_int_equal(r.losses.missed_samples, 3);
+        assert_int_equal(r.mag_sensor, IMUQ_SENSOR_NO_RESPONSE);
+        assert_int_equal(r.heading_flags, 0x8001u);
+        assert_int_equal(r.mag_samples, 0xFFFFFFFFu);
+        assert_int_equal(r.mag_overflows, 2);
+        assert_int_equal(r.mag_skipped, 3);
+        assert_int_equal(r.mag_errors, 4);
+        for (i = 0; i < 12u; i++) {
+            assert_int_equal(r.mag_cal[i], s.mag_cal[i]);
+        }
+        assert_int_equal(imuq_unpack_status(p, IMUQ_STATUS_LEN, &r), 0); /* a version 2 reader's view */
+        assert_int_equal(r.has_mag, 0);
+        assert_int_equal(r.has_losses, 1);
+        assert_int_equal(r.mag_samples, 0);
+        assert_int_equal(r.mag_cal[3], 0);
+        s.has_losses = 0u; /* the magnetometer part follows the counters: without them, 32 bytes */
+        assert_int_equal(imuq_pack_status(&s, p, sizeof p), IMUQ_STATUS_V1_LEN);
+    }
+    {
+        imuq_hello_t h, r;
+        memset(&h, 0, sizeof h);
+        h.protocol_version = IMUQ_PROTOCOL_VERSION;
+        h.board_len = 7;
+        memcpy(h.board, "qemu-m0", 7);
+        h.has_mag_info = 1u;
+        h.mag_chip = IMUQ_MAG_QMC5883L;
+        h.mag_id = 0xFF;
+        h.mag_rate_hz = 100;
+        h.mag_num = 1;
+        h.mag_den = 30;
+        for (i = 0; i < 12u; i++) {
+            h.mag_cal[i] = (i == 3u || i == 7u || i == 11u) ? 65536 : -(int32_t)i;
+        }
+        n = imuq_pack_hello(&h, p, sizeof p);
+        assert_int_equal(n, IMUQ_HELLO_LEN + 7u + IMUQ_HELLO_MAG_LEN);
+        assert_int_equal(imuq_pack_hello(&h, p, n - 1u), 0);
+        assert_int_equal(p[IMUQ_HELLO_LEN + 7u], IMUQ_MAG_QMC5883L);
+        assert_int_equal(p[IMUQ_HELLO_LEN + 7u + 6u], 30);
+        memset(&r, 0x5A, sizeof r);
+        assert_int_equal(imuq_unpack_hello(p, n, &r), 0);
+        assert_memory_equal(&h, &r, sizeof h);
+        memset(&r, 0x5A, sizeof r);
+        assert_int_equal(imuq_unpack_hello(p, n - 1u, &r), 0); /* the part cut: a version 2 device's HELLO */
+        assert_int_equal(r.has_mag_info, 0);
+        assert_int_equal(r.mag_chip, 0);
+        assert_int_equal(r.mag_cal[3], 0);
+        assert_int_equal(r.board_len, 7);
+    }
+    {
+        imuq_magcal_part_t c = {3u, {INT32_MIN, 65536, -1}}, r;
+        n = imuq_pack_magcal_part(&c, p, sizeof p);
+        assert_int_equal(n, IMUQ_SET_MAGCAL_LEN);
+        assert_int_equal(imuq_pack_magcal_part(&c, p, IMUQ_SET_MAGCAL_LEN - 1u), 0);
+        assert_int_equal(imuq_unpack_magcal_part(p, n, &r), 0);
+        assert_int_equal(r.part, 3);
+        assert_int_equal(r.v[0], INT32_MIN);
+        assert_int_equal(r.v[1], 65536);
+        assert_int_equal(r.v[2], -1);
+        assert_int_equal(imuq_unpack_magcal_part(p, n - 1u, &r), -1);
+        p[0] = IMUQ_MAGCAL_PARTS;
+        assert_int_equal(imuq_unpack_magcal_part(p, n, &r), -1);
+    }
+}
+
 /* ---- text mode ---- */
 /* Reference: round(|v| * 10^6 / 65536) half away from zero, computed in 64-bit. */
 static void ref_format(int32_t v, char *out)
@@ -525,7 +639,7 @@ static void test_text_format(void **state)
     assert_int_equal(imuq_format_q16(INT32_MIN, s, 12), 0);
     {
         imuq_orientation_t o = {4294967295u, {INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN}, 0};
-        imuq_raw_sample_t rs = {4294967295u, -32768, -32768, -32768, -32768, -32768, -32768};
+        imuq_raw_sample_t rs = {4294967295u, -32768, -32768, -32768, -32768, -32768, -32768, 0, 0, 0, 0u, 0u};
         size_t cap;
         n = imuq_text_orientation(&o, s, sizeof s);
         assert_int_equal(n, strlen("Q,4294967295") + 4u * strlen(",-32768.000000") + 2u);
@@ -785,6 +899,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc_check_value),
+        cmocka_unit_test(test_payload_magnetometer),
         cmocka_unit_test(test_cobs_vectors),
         cmocka_unit_test(test_cobs_roundtrip_runs),
         cmocka_unit_test(test_cobs_capacity),

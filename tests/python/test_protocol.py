@@ -283,6 +283,90 @@ def test_hello_payload_matches_c(v, board) -> None:
     assert P.Hello.unpack(b) == h
 
 
+# ---- protocol 3: the magnetometer parts ---------------------------------------------------------------------
+@given(u32, st.tuples(*([i16] * 6)), st.tuples(i16, i16, i16, u8))
+def test_raw_with_magnetometer_matches_c(t, counts, mag) -> None:
+    r = P.RawSample(t, *counts, *mag)
+    b = r.pack()
+    assert len(b) == P.RAW_MAG_LEN and b == C.pack_raw(t, *counts, mag=mag)
+    assert P.RawSample.unpack(b) == r
+    c = C.unpack_raw(b)
+    assert c.has_mag == 1 and (c.mx, c.my, c.mz, c.mag_flags) == mag
+    assert r.mag_new == bool(mag[3] & P.RAW_MAG_NEW)
+    # a receiver of version 2 reads the first 16 bytes as before; a 16-byte RAW has no magnetometer part
+    assert P.RawSample.unpack(b[:16]) == P.RawSample(t, *counts)
+    assert P.RawSample.unpack(b[:16]).mag_flags is None and C.unpack_raw(b[:16]).has_mag == 0
+    assert C.unpack_raw(b[:P.RAW_MAG_LEN - 1]).has_mag == 0
+    assert P.RawSample.unpack(b[:P.RAW_MAG_LEN - 1]).mag_flags is None
+
+
+@given(st.tuples(u32, u32, u32, u32, i32, i32, i32, u16, u8, u8), st.tuples(*([u32] * 6)),
+       st.tuples(u8, u16, u32, u32, u32, u32), st.tuples(*([i32] * 12)))
+def test_status_with_magnetometer_matches_c(v, losses, mag, cal) -> None:
+    s = P.Status(*v, *losses, *mag, mag_cal=cal)
+    b = s.pack()
+    assert len(b) == P.STATUS_MAG_LEN and b == C.pack_status(*v, losses=losses, mag=mag, mag_cal=cal)
+    assert P.Status.unpack(b) == s and s.has_mag
+    c = C.unpack_status(b)
+    assert c.has_mag == 1 and c.has_losses == 1
+    assert (c.mag_sensor, c.heading_flags, c.mag_samples, c.mag_overflows, c.mag_skipped, c.mag_errors) == mag
+    assert tuple(c.mag_cal) == cal
+    # a receiver of version 2 reads the 56 bytes it knows
+    old = P.Status.unpack(b[:P.STATUS_LEN])
+    assert old == P.Status(*v, *losses) and not old.has_mag and C.unpack_status(b[:P.STATUS_LEN]).has_mag == 0
+    assert C.unpack_status(b[:P.STATUS_MAG_LEN - 1]).has_mag == 0
+
+
+@given(st.tuples(*([u8] * 8), u16, u16, u16, u8), st.text(st.characters(min_codepoint=32, max_codepoint=126),
+                                                             max_size=32),
+       st.tuples(u8, u8, u16, u16, u16), st.tuples(*([i32] * 12)))
+def test_hello_with_magnetometer_matches_c(v, board, mag, cal) -> None:
+    names = ["protocol_version", "fw_major", "fw_minor", "fw_patch", "sensor_id", "gyro_range", "accel_range",
+             "arith", "sample_rate_hz", "output_rate_hz", "frame_mask", "reason"]
+    mnames = ["mag_chip", "mag_id", "mag_rate_hz", "mag_num", "mag_den"]
+    h = P.Hello(*v, board=board, **dict(zip(mnames, mag)), mag_cal=cal)
+    b = h.pack()
+    assert len(b) == 16 + len(board) + P.HELLO_MAG_LEN
+    assert b == C.pack_hello(dict(zip(names, v), board=board, has_mag_info=1, **dict(zip(mnames, mag)),
+                                  mag_cal=cal))
+    assert P.Hello.unpack(b) == h
+    c = C.unpack_hello(b)
+    assert c.has_mag_info == 1 and (c.mag_chip, c.mag_id, c.mag_rate_hz, c.mag_num, c.mag_den) == mag
+    assert tuple(c.mag_cal) == cal
+    # a version 2 device's HELLO (no magnetometer part): n/a, not "none"
+    old = P.Hello.unpack(b[:16 + len(board)])
+    assert old.mag_chip is None and not old.has_mag and old.mag_text == "n/a"
+    assert C.unpack_hello(b[:16 + len(board)]).has_mag_info == 0
+    assert "mag=" in h.describe() and "mag=" not in old.describe()
+
+
+def test_hello_says_six_axis_without_a_magnetometer() -> None:
+    h = P.Hello.unpack(P.Hello(board="qemu-m0", mag_chip=P.MAG_NONE).pack())
+    assert h.mag_chip == P.MAG_NONE and not h.has_mag and " mag=none " in h.describe()
+
+
+def test_set_magcal_matches_c() -> None:
+    cmds = P.magcal_commands((1.5, -2.25, 40.0), ((1.0, 0.01, 0.0), (0.01, 0.98, -0.002), (0.0, -0.002, 1.03)))
+    assert [c.part for c in cmds] == [0, 1, 2, 3]
+    assert (cmds[0].v0, cmds[0].v1, cmds[0].v2) == (98304, -147456, 2621440)
+    assert (cmds[1].v0, cmds[1].v1) == (65536, round(0.01 * 65536))
+    for c in cmds:
+        b = c.pack()
+        assert len(b) == 13 and b == C.pack_magcal_part(c.part, c.v0, c.v1, c.v2)
+        (fr,) = P.FrameDecoder().feed(P.encode_message(c, 9))
+        assert P.parse_frame(fr) == c
+        r = C.unpack_magcal_part(b)
+        assert (r.part, tuple(r.v)) == (c.part, (c.v0, c.v1, c.v2))
+    bad = P.SetMagcal(4, 1, 2, 3).pack()
+    assert C.unpack_magcal_part(bad) is None
+    with pytest.raises(P.PayloadError):
+        P.SetMagcal.unpack(bad)
+    with pytest.raises(ValueError):
+        P.magcal_commands((float("nan"), 0, 0), ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+    with pytest.raises(ValueError):
+        P.magcal_commands((0, 0, 0), ((1, 0, 0), (0, 1, 0)))
+
+
 @given(u8, u8, u16)
 def test_ack_payload_matches_c(t, r, s) -> None:
     a = P.Ack(t, r, s)
@@ -290,10 +374,11 @@ def test_ack_payload_matches_c(t, r, s) -> None:
     assert P.Ack.unpack(a.pack()) == a
 
 
-@given(st.binary(max_size=60))
+@given(st.binary(max_size=130))
 def test_unpack_accepts_or_rejects_like_c(data: bytes) -> None:
     for cls, cun in ((P.Hello, C.unpack_hello), (P.Orientation, C.unpack_orientation), (P.RawSample, C.unpack_raw),
-                     (P.Status, C.unpack_status), (P.Ack, C.unpack_ack)):
+                     (P.Status, C.unpack_status), (P.Ack, C.unpack_ack),
+                     (P.SetMagcal, C.unpack_magcal_part)):
         try:
             cls.unpack(data)
             ok = True

@@ -39,7 +39,9 @@ class HelloT(Structure):
     _fields_ = [("protocol_version", c_uint8), ("fw_major", c_uint8), ("fw_minor", c_uint8), ("fw_patch", c_uint8),
                 ("sensor_id", c_uint8), ("gyro_range", c_uint8), ("accel_range", c_uint8), ("arith", c_uint8),
                 ("sample_rate_hz", c_uint16), ("output_rate_hz", c_uint16), ("frame_mask", c_uint16),
-                ("reason", c_uint8), ("board_len", c_uint8), ("board", c_char * 32)]
+                ("reason", c_uint8), ("board_len", c_uint8), ("board", c_char * 32),
+                ("has_mag_info", c_uint8), ("mag_chip", c_uint8), ("mag_id", c_uint8), ("mag_rate_hz", c_uint16),
+                ("mag_num", c_uint16), ("mag_den", c_uint16), ("mag_cal", c_int32 * 12)]
 
 
 class OrientationT(Structure):
@@ -48,7 +50,8 @@ class OrientationT(Structure):
 
 class RawSampleT(Structure):
     _fields_ = [("t_us", c_uint32), ("ax", c_int16), ("ay", c_int16), ("az", c_int16), ("gx", c_int16),
-                ("gy", c_int16), ("gz", c_int16)]
+                ("gy", c_int16), ("gz", c_int16), ("mx", c_int16), ("my", c_int16), ("mz", c_int16),
+                ("mag_flags", c_uint8), ("has_mag", c_uint8)]
 
 
 class LossesT(Structure):
@@ -59,7 +62,13 @@ class LossesT(Structure):
 class StatusT(Structure):
     _fields_ = [("t_us", c_uint32), ("dropped_frames", c_uint32), ("i2c_errors", c_uint32), ("samples", c_uint32),
                 ("gyro_bias", Vec3Q16), ("filter_flags", c_uint16), ("sensor", c_uint8), ("state", c_uint8),
-                ("has_losses", c_uint8), ("losses", LossesT)]
+                ("has_losses", c_uint8), ("losses", LossesT), ("has_mag", c_uint8), ("mag_sensor", c_uint8),
+                ("heading_flags", c_uint16), ("mag_samples", c_uint32), ("mag_overflows", c_uint32),
+                ("mag_skipped", c_uint32), ("mag_errors", c_uint32), ("mag_cal", c_int32 * 12)]
+
+
+class MagcalPartT(Structure):
+    _fields_ = [("part", c_uint8), ("v", c_int32 * 3)]
 
 
 class AckT(Structure):
@@ -87,7 +96,7 @@ def _cfg() -> ctypes.CDLL:
         L.imuq_decoder_feed.argtypes = [POINTER(DecoderT), _u8p, c_size_t, POINTER(FrameT), POINTER(c_int)]
         L.imuq_decoder_feed.restype = c_size_t
         for name, T in (("hello", HelloT), ("orientation", OrientationT), ("raw", RawSampleT),
-                        ("status", StatusT), ("ack", AckT)):
+                        ("status", StatusT), ("ack", AckT), ("magcal_part", MagcalPartT)):
             pack = getattr(L, f"imuq_pack_{name}")
             pack.argtypes = [POINTER(T), _u8p, c_size_t]
             pack.restype = c_size_t
@@ -182,8 +191,11 @@ def unpack_orientation(data: bytes) -> Optional[OrientationT]:
     return _unpack("orientation", OrientationT, data)
 
 
-def pack_raw(t_us: int, ax: int, ay: int, az: int, gx: int, gy: int, gz: int) -> bytes:
-    return _pack("raw", RawSampleT(t_us, ax, ay, az, gx, gy, gz))
+def pack_raw(t_us: int, ax: int, ay: int, az: int, gx: int, gy: int, gz: int,
+             mag: Optional[Tuple[int, int, int, int]] = None) -> bytes:
+    """mag: (mx, my, mz, mag_flags) for the protocol 3 payload with the magnetometer, None for 16 bytes."""
+    m = mag if mag is not None else (0, 0, 0, 0)
+    return _pack("raw", RawSampleT(t_us, ax, ay, az, gx, gy, gz, *m, 1 if mag is not None else 0))
 
 
 def unpack_raw(data: bytes) -> Optional[RawSampleT]:
@@ -191,12 +203,29 @@ def unpack_raw(data: bytes) -> Optional[RawSampleT]:
 
 
 def pack_status(t_us: int, dropped: int, i2c: int, samples: int, bx: int, by: int, bz: int, filter_flags: int,
-                sensor: int, state: int, losses: Optional[Tuple[int, ...]] = None) -> bytes:
+                sensor: int, state: int, losses: Optional[Tuple[int, ...]] = None,
+                mag: Optional[Tuple[int, ...]] = None, mag_cal: Optional[Tuple[int, ...]] = None) -> bytes:
     """losses: (rx_overruns, cmd_errors, cmd_oversize, cmd_dropped, cmd_received, missed_samples), or None for
-    the 32-byte payload of protocol 1."""
+    the 32-byte payload of protocol 1; mag: (mag_sensor, heading_flags, mag_samples, mag_overflows, mag_skipped,
+    mag_errors) and mag_cal (12 Q16.16) for the protocol 3 magnetometer part (needs losses)."""
     lo = LossesT(*losses) if losses is not None else LossesT()
-    return _pack("status", StatusT(t_us, dropped, i2c, samples, Vec3Q16(bx, by, bz), filter_flags, sensor, state,
-                                   1 if losses is not None else 0, lo))
+    st = StatusT(t_us, dropped, i2c, samples, Vec3Q16(bx, by, bz), filter_flags, sensor, state,
+                 1 if losses is not None else 0, lo)
+    if mag is not None:
+        st.has_mag = 1
+        st.mag_sensor, st.heading_flags, st.mag_samples, st.mag_overflows, st.mag_skipped, st.mag_errors = mag
+        st.mag_cal[:] = list(mag_cal or (0,) * 12)
+    return _pack("status", st)
+
+
+def pack_magcal_part(part: int, v0: int, v1: int, v2: int) -> bytes:
+    t = MagcalPartT(part)
+    t.v[:] = [v0, v1, v2]
+    return _pack("magcal_part", t)
+
+
+def unpack_magcal_part(data: bytes) -> Optional[MagcalPartT]:
+    return _unpack("magcal_part", MagcalPartT, data)
 
 
 def unpack_status(data: bytes) -> Optional[StatusT]:
@@ -210,6 +239,8 @@ def pack_hello(fields: dict) -> bytes:
             b = v.encode("latin-1")
             h.board = b
             h.board_len = len(b)
+        elif k == "mag_cal":
+            h.mag_cal[:] = list(v)
         else:
             setattr(h, k, v)
     return _pack("hello", h)
