@@ -15,6 +15,9 @@ from .telemetry import Unwrapper, accel_m_s2, gyro_rad_s
 
 ORIENTATION_COLUMNS = "t,qw,qx,qy,qz,flags,seq"
 RAW_COLUMNS = "t,gx,gy,gz,ax,ay,az,t_us,raw_ax,raw_ay,raw_az,raw_gx,raw_gy,raw_gz"
+# a device with a magnetometer (protocol 3): its counts (chip axes) and the RAW frame's mag_flags (protocol.RAW_MAG_*)
+# on every row; mag_flags 0 (and counts 0) on the rows without a reading
+RAW_MAG_COLUMNS = RAW_COLUMNS + ",raw_mx,raw_my,raw_mz,mag_flags"
 
 
 def raw_path_for(path: Path) -> Path:
@@ -110,11 +113,13 @@ class FlightLog:
         self.raw_path = raw_path_for(self.path) if raw else None
         self.out = _Writer(self.path, append)
         self.raw = _Writer(self.raw_path, append) if self.raw_path else None
+        self.raw_mag: Optional[bool] = None  # the raw log's kind: with the magnetometer columns (set at start)
         for w, cols in ((self.out, ORIENTATION_COLUMNS), (self.raw, RAW_COLUMNS)):
             if w is not None:
                 w.probe()  # an unwritable path fails before the link is opened
                 if append:
                     self._check_append(w.path, cols)
+        self.mag_unlogged = 0  # magnetometer readings a 6-axis raw log had no columns for
         self.records = 0
         self.raw_records = 0
         self.hello: Optional[P.Hello] = None
@@ -139,6 +144,9 @@ class FlightLog:
         names = [c.strip() for c in header.split(",")] if header is not None else None
         if names is None:
             return  # comments only: a log whose link never delivered a row
+        if cols == RAW_COLUMNS and names == RAW_MAG_COLUMNS.split(","):
+            self.raw_mag = True  # appending to a raw log with the magnetometer columns: go on with them
+            return
         if names != cols.split(","):
             raise CliError(f"--append: {path} is not an imuq flight log of this kind (its header is "
                            f"'{header[:60]}', expected '{cols}'): appending would mix row kinds; choose another file")
@@ -156,7 +164,11 @@ class FlightLog:
         if self.raw is not None:
             self.raw.open()
         self._started = True
-        for w, cols in ((self.out, ORIENTATION_COLUMNS), (self.raw, RAW_COLUMNS)):
+        if self.raw_mag is None:
+            self.raw_mag = (not self.raw.size if self.raw is not None else True) and hello is not None and \
+                hello.has_mag
+        for w, cols in ((self.out, ORIENTATION_COLUMNS),
+                        (self.raw, RAW_MAG_COLUMNS if self.raw_mag else RAW_COLUMNS)):
             if w is None:
                 continue
             if w.size:  # --append to a log: a new session, whose device time starts again for the readers
@@ -170,6 +182,9 @@ class FlightLog:
             if w is self.raw:
                 w.comment("raw_* are the sensor's int16 counts (bit-exact replay); t,g*,a* in s, rad/s, m/s^2 "
                           "from the datasheet sensitivities")
+                if self.raw_mag:
+                    w.comment("raw_m* are the magnetometer's int16 counts (chip axes), mag_flags the RAW frame's "
+                              "(1 a reading given to the heading filter, 2 out of range, 4 one skipped; 0 none)")
             w.line(cols)
 
     def comment(self, text: str) -> None:
@@ -193,8 +208,14 @@ class FlightLog:
             a = self.hello.accel_range if self.hello else 3
             self.raw.line(f"{t // 1_000_000}.{t % 1_000_000:06d},{gyro_rad_s(ev.gx, g)!r},{gyro_rad_s(ev.gy, g)!r},"
                           f"{gyro_rad_s(ev.gz, g)!r},{accel_m_s2(ev.ax, a)!r},{accel_m_s2(ev.ay, a)!r},"
-                          f"{accel_m_s2(ev.az, a)!r},{t},{ev.ax},{ev.ay},{ev.az},{ev.gx},{ev.gy},{ev.gz}")
+                          f"{accel_m_s2(ev.az, a)!r},{t},{ev.ax},{ev.ay},{ev.az},{ev.gx},{ev.gy},{ev.gz}" +
+                          (f",{ev.mx},{ev.my},{ev.mz},{ev.mag_flags or 0}" if self.raw_mag else ""))
             self.raw_records += 1
+            if ev.mag_flags and not self.raw_mag:
+                self.mag_unlogged += 1
+                if self.mag_unlogged == 1:
+                    self.raw.comment("the device sends magnetometer readings, but this raw log was started "
+                                     "without its columns: they are not logged (counted at the end)")
         elif isinstance(ev, P.SequenceGap):
             self.comment(f"lost {ev.lost} frames (expected seq {ev.expected}, got {ev.got})")  # both files
         elif isinstance(ev, P.DeviceReset):
@@ -216,6 +237,8 @@ class FlightLog:
             self.comment(f"link back after {ev.down_s:.1f} s (reconnection {ev.count})")
 
     def close(self) -> None:
+        if self.mag_unlogged and self.raw is not None:
+            self.raw.comment(f"{self.mag_unlogged} magnetometer readings not logged (a 6-axis raw log)")
         self.out.close()
         if self.raw is not None:
             self.raw.close()

@@ -198,6 +198,9 @@ def _check_us(src: PathLike, lineno: int, t_us: np.ndarray, last: Optional[int])
 
 # ---- device replay of an `imuq log --raw` file -------------------------------------------------------------
 RAW_LOG_COUNTS = ("t_us", "raw_ax", "raw_ay", "raw_az", "raw_gx", "raw_gy", "raw_gz")
+# a raw log of a device with a magnetometer (protocol 3, imuq.log.RAW_MAG_COLUMNS): its counts and the RAW flags
+RAW_LOG_MAG = ("raw_mx", "raw_my", "raw_mz", "mag_flags")
+RAW_MAG_NEW = 0x01  # imuq.protocol.RAW_MAG_NEW: the device gave this reading to its heading filter
 _RESET = "device reset"
 _RESET_HELLO = "device reset: hello:"
 T_US_MAX = 1 << 53  # the log's times are unwrapped 32-bit device clocks; beyond this they are not integers in a double
@@ -210,6 +213,7 @@ class DeviceSegment:
     from_boot: bool = False               # starts with a device reset line
     t_us: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     raw: NDArray[np.int16] = field(default_factory=lambda: np.zeros((0, 6), np.int16))  # ax, ay, az, gx, gy, gz
+    mag: NDArray[np.int16] = field(default_factory=lambda: np.zeros((0, 4), np.int16))  # mx, my, mz, mag_flags
     texts: List[str] = field(default_factory=list)  # the device's text lines, in order
     link_losses: int = 0                  # '# link ... lost' lines
     frames_lost: int = 0                  # frames the receiver counted as lost ('# lost N frames')
@@ -224,6 +228,15 @@ def is_raw_log(path: PathLike) -> bool:
     except csvio.CsvFormatError:
         return False  # the reader that follows says what is wrong
     return header is not None and all(c in [x.strip() for x in header.split(",")] for c in RAW_LOG_COUNTS)
+
+
+def raw_log_has_mag(path: PathLike) -> bool:
+    """True for a raw log with the magnetometer columns (a protocol 3 device with a magnetometer)."""
+    try:
+        _, header = csvio.leading_lines(path, max_lines=10000)
+    except csvio.CsvFormatError:
+        return False
+    return header is not None and all(c in [x.strip() for x in header.split(",")] for c in RAW_LOG_MAG)
 
 
 def _hello_fields(text: str) -> Dict[str, str]:
@@ -299,15 +312,18 @@ class BootReplay:
             raise ReplayError(f"boot {number}: the device ran arith={h.get('arith')}; the device replay is the Q16 "
                               f"filter's (replay the SI columns with --arith f32 instead)")
         self.period = 1_000_000 // max(1, rate)
-        self.filter = fwreplay.DeviceFilter(gyro, accel)
+        self.mag = h.get("mag", "none") not in ("none", "n/a")
+        self.filter: Union[fwreplay.DeviceFilter, "_Device9"] = (
+            _Device9(number, gyro, accel, h) if self.mag else fwreplay.DeviceFilter(gyro, accel))
         self.wins = _calibration_windows(seg.texts)
         self.w = 0
         self.last: Optional[int] = None
         self.samples = 0
         self.cal_results: List[int] = []
 
-    def feed(self, t_us: np.ndarray, raw: np.ndarray) -> np.ndarray:
-        """Q16 quaternions (N, 4) int32 after each sample of the block (t_us strictly increasing)."""
+    def feed(self, t_us: np.ndarray, raw: np.ndarray, mag: Optional[np.ndarray] = None) -> np.ndarray:
+        """Q16 quaternions (N, 4) int32 after each sample of the block (t_us strictly increasing); mag (N, 4)
+        mx, my, mz, mag_flags: the magnetometer columns (a device with a magnetometer: its 9-axis attitude)."""
         t = np.asarray(t_us, np.int64)
         n = len(t)
         if n == 0:
@@ -339,7 +355,13 @@ class BootReplay:
                     j = i + int(np.searchsorted(t[i:], te, side="right"))
                     event = "finish" if j < n else None
             if j > i:
-                out[i:j] = f.run(raw[i:j], dt[i:j])[0]
+                if isinstance(f, _Device9):
+                    if mag is None:
+                        raise ReplayError(f"boot {self.k}: the hello names a magnetometer but the log has no "
+                                          f"magnetometer columns")
+                    out[i:j] = f.run(raw[i:j], dt[i:j], mag[i:j])
+                else:
+                    out[i:j] = f.run(raw[i:j], dt[i:j])[0]
             i = j
             if event is None:
                 break
@@ -379,28 +401,72 @@ class BootReplay:
                 self.notes.append(f"boot {self.k}: the log ends before the sample of 'cal end {te}'")
 
 
+class _Device9:
+    """The firmware's 9-axis Q16 filter for one boot (imuq._native.heading.Filter9): the 6-axis filter and the
+    heading module, the magnetometer's counts converted and calibrated in C as the device does (HELLO's mag_scale
+    and magcal), a reading used where the device's RAW flags say it gave it to the filter."""
+
+    def __init__(self, number: int, gyro_fs: int, accel_fs: int, h: Dict[str, str]) -> None:
+        from ._native import heading
+        from ._native.ahrs import ACCEL_RANGES_G, GYRO_RANGES_DPS
+        try:
+            num, den = (csvio.parse_int(x) for x in h["mag_scale"].split("/"))
+            cal = [csvio.parse_int(x) for x in h.get("magcal", "0,0,0,65536,0,0,0,65536,0,0,0,65536").split(",")]
+        except (KeyError, ValueError):
+            raise ReplayError(f"boot {number}: the log's hello names a magnetometer without a usable mag_scale / "
+                              f"magcal: {h}") from None
+        if len(cal) != 12 or den <= 0 or num < 0:
+            raise ReplayError(f"boot {number}: the log's hello has a bad magnetometer scale or calibration: {h}")
+        self.scale = (num, den)
+        q16 = np.asarray(cal, np.float64) / 65536.0  # exact: the device's Q16.16 values
+        self.cal = heading.MagCal(offset_ut=q16[:3], matrix=q16[3:].reshape(3, 3))
+        self.filter = heading.Filter9("q16", GYRO_RANGES_DPS[gyro_fs], ACCEL_RANGES_G[accel_fs])
+        self.calibrating = False
+
+    def run(self, raw: np.ndarray, dt_us: np.ndarray, mag: np.ndarray) -> np.ndarray:
+        m = np.asarray(mag, np.int64)
+        ok = (m[:, 3] & RAW_MAG_NEW) != 0
+        q, _flags, _hflags = self.filter.run_raw(np.ascontiguousarray(raw, np.int16), np.asarray(dt_us, np.uint32),
+                                                 np.ascontiguousarray(m[:, :3], np.int16), ok,
+                                                 mag_scale=self.scale, cal=self.cal)
+        return np.asarray(q, np.int32)
+
+    def calibrate_start(self) -> None:
+        self.filter.calibrate_start()
+        self.calibrating = True
+
+    def calibrate_finish(self) -> int:
+        self.calibrating = False
+        return int(self.filter.calibrate_finish())
+
+
 def read_raw_log(path: PathLike) -> List[DeviceSegment]:
     """An `imuq log --raw` file in memory: its boots (scan_raw_log) with their samples (t_us, raw counts). The rows
     are checked as replay_raw_log checks them (ReplayError names the line)."""
     segs = scan_raw_log(path)
-    parts: List[List[Tuple[np.ndarray, np.ndarray]]] = [[] for _ in segs]
+    parts: List[List[Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]]] = [[] for _ in segs]
     with closing(_raw_blocks(path, segs)) as blocks:
-        for k, t_us, raw in blocks:
-            parts[k].append((t_us, raw))
+        for k, t_us, raw, mag in blocks:
+            parts[k].append((t_us, raw, mag))
     for seg, ps in zip(segs, parts):
         if ps:
             seg.t_us = np.concatenate([p[0] for p in ps])
             seg.raw = np.concatenate([p[1] for p in ps]).astype(np.int16)
+            if ps[0][2] is not None:
+                seg.mag = np.concatenate([p[2] for p in ps]).astype(np.int16)
     return [seg for seg in segs if len(seg.t_us)]
 
 
 def _raw_blocks(path: PathLike, segs: Sequence[DeviceSegment],
                 progress: Optional[Callable[[int, int], None]] = None
-                ) -> Iterator[Tuple[int, np.ndarray, np.ndarray]]:
-    """(boot index into segs, t_us (n,), counts (n, 6) ax..gz int64) per block of rows, checked: counts in the
-    int16 range, t_us a non-negative integer that increases within a boot by less than 2^32 us (the device's
-    clock is 32 bits), the t column equal to t_us."""
-    reader = csvio.TableReader(path, RAW_LOG_COUNTS + ("t",), exact=False, int_columns=RAW_LOG_COUNTS,
+                ) -> Iterator[Tuple[int, np.ndarray, np.ndarray, Optional[np.ndarray]]]:
+    """(boot index into segs, t_us (n,), counts (n, 6) ax..gz int64, magnetometer (n, 4) mx, my, mz, mag_flags
+    int64 or None for a 6-axis log) per block of rows, checked: counts in the int16 range, mag_flags 0..255,
+    t_us a non-negative integer that increases within a boot by less than 2^32 us (the device's clock is 32 bits),
+    the t column equal to t_us."""
+    mag_cols = RAW_LOG_MAG if raw_log_has_mag(path) else ()
+    reader = csvio.TableReader(path, RAW_LOG_COUNTS + ("t",) + mag_cols, exact=False,
+                               int_columns=RAW_LOG_COUNTS + mag_cols,
                                time_column="t_us", allow_time_resets=_RESET_HELLO, progress=progress)
     k = 0
     last: Optional[int] = None
@@ -415,12 +481,22 @@ def _raw_blocks(path: PathLike, segs: Sequence[DeviceSegment],
                     continue
                 c = item.cols
                 t_us = c["t_us"]
-                counts = np.column_stack([c[x] for x in RAW_LOG_COUNTS[1:]])
+                counts = np.column_stack([c[x] for x in RAW_LOG_COUNTS[1:] + mag_cols[:3]])
                 bad = (counts < -32768) | (counts > 32767)
                 if bad.any():
                     r, col = np.argwhere(bad)[0]
-                    raise ReplayError(f"{name}:{item.lineno + int(r)}: {RAW_LOG_COUNTS[1 + int(col)]}="
+                    raise ReplayError(f"{name}:{item.lineno + int(r)}: {(RAW_LOG_COUNTS[1:] + mag_cols)[int(col)]}="
                                       f"{int(counts[r, col])} is not a 16-bit sensor count (-32768..32767)")
+                mag: Optional[np.ndarray] = None
+                if mag_cols:
+                    fl = c["mag_flags"]
+                    bad_f = (fl < 0) | (fl > 255)
+                    if bad_f.any():
+                        r = int(np.argmax(bad_f))
+                        raise ReplayError(f"{name}:{item.lineno + r}: mag_flags={int(fl[r])} is not a RAW "
+                                          f"frame's magnetometer flags (0..255)")
+                    mag = np.column_stack([counts[:, 6:9], fl])
+                    counts = counts[:, :6]
                 bad_t = (t_us < 0) | (t_us > T_US_MAX)
                 if bad_t.any():
                     r = int(np.argmax(bad_t))
@@ -437,7 +513,7 @@ def _raw_blocks(path: PathLike, segs: Sequence[DeviceSegment],
                     raise ReplayError(f"{name}:{item.lineno + r}: t={c['t'][r]:.6f} and t_us={int(t_us[r])} "
                                       f"disagree (the log writes t = t_us / 1e6)")
                 last = int(t_us[-1])
-                yield min(k, len(segs) - 1), t_us, counts
+                yield min(k, len(segs) - 1), t_us, counts, mag
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
 
@@ -452,7 +528,7 @@ def replay_device_log(segments: Sequence[DeviceSegment]) -> Tuple[NDArray[np.int
     notes: List[str] = []
     for k, seg in enumerate(segments):
         b = BootReplay(k + 1, seg, notes)
-        q_all.append(b.feed(seg.t_us, seg.raw))
+        q_all.append(b.feed(seg.t_us, seg.raw, seg.mag if len(seg.mag) == len(seg.t_us) else None))
         t_all.append(seg.t_us)
         b.finish()
     if not t_all:
@@ -469,19 +545,20 @@ def replay_raw_log(src: PathLike, dst: PathLike, progress: Optional[Callable[[in
     segs = scan_raw_log(src)
     notes: List[str] = []
     n = 0
-    head = f"imuq replay: device replay (Q16, the firmware's calls) of {Path(src).name}"
+    head = (f"imuq replay: device replay (Q16, the firmware's calls"
+            f"{', 9-axis: the magnetometer columns' if raw_log_has_mag(src) else ''}) of {Path(src).name}")
     current: Optional[Tuple[int, BootReplay]] = None
     nboots = 0
     with csvio.CsvWriter(dst, csvio.QUAT_COLUMNS, [head, convention.comment(frame)], kind="q16") as out, \
             closing(_raw_blocks(src, segs, progress)) as blocks:
-        for k, t_us, counts in blocks:
+        for k, t_us, counts, mag in blocks:
             if current is None or current[0] != k:
                 if current is not None:
                     current[1].finish()
                     out.out.write(f"# {segs[k].hello_text or _RESET_HELLO}\n")
                 nboots += 1
                 current = (k, BootReplay(nboots, segs[k], notes))
-            out.write_block(t_us, _q16_in_frame(current[1].feed(t_us, counts.astype(np.int16)), frame))
+            out.write_block(t_us, _q16_in_frame(current[1].feed(t_us, counts.astype(np.int16), mag), frame))
             n += len(t_us)
         if current is not None:
             current[1].finish()
