@@ -26,8 +26,11 @@ def test_sensor_fault_reported(board, name, sensor_id, code, text):
         s.close()
     hello = msgs[0]
     assert isinstance(hello, P.Hello) and hello.sensor_id == sensor_id and hello.board == board
-    texts = [m.text for m in msgs if isinstance(m, P.Text)]
+    texts = [m.text for m in msgs if isinstance(m, P.Text) and not m.text.startswith("qmc5883l:")]
     assert texts and all(text in t for t in texts), texts
+    # the magnetometer's line: these images have none on the bus (SIM_MAG=0), and HELLO says so
+    assert "qmc5883l: none at 0x0d: 6-axis" in [m.text for m in msgs if isinstance(m, P.Text)]
+    assert hello.mag_chip == P.MAG_NONE
     status = [m for m in msgs if isinstance(m, P.Status)]
     assert all(st.sensor == code and st.samples == 0 for st in status)
     assert not any(isinstance(m, (P.RawSample, P.Orientation)) for m in msgs)
