@@ -20,6 +20,13 @@ FW_QEMU_SRCS := firmware/boards/common/qemu_sim.c firmware/boards/common/semihos
 FW_NOMAG := -DSIM_MAG=0
 # imuq-mag: the test profile with the magnetometer, and a magnet on the board from model ms 16000 to 20000
 FW_MAG_DIST := -DSIM_MAG_DIST_ON_MS=16000u -DSIM_MAG_DIST_OFF_MS=20000u
+# The firmware's magnetometer support (FW_MAG, firmware/app/app.h): on qemu-m3 in every image (the 6-axis test
+# images find no chip on the bus: SIM_MAG=0); on qemu-m0 the heading module does not fit the 32 KB budget beside the
+# simulated MPU-6050 (docs/FIRMWARE.md): its product and 6-axis images are built without it (FW_MAG=0), its 9-axis
+# test image imuq-mag with it on the test memory map (link-test.ld), reported by fw-size against the budget.
+FW_MAGDEF_qemu-m3 :=
+FW_MAGDEF_qemu-m0 := -DFW_MAG=0
+FW_MAGLD_qemu-m0 := firmware/boards/qemu-m0/link-test.ld
 FW_BOARD_SRCS = $(sort $(wildcard firmware/boards/$(1)/*.c)) firmware/boards/common/startup_common.c \
                 firmware/boards/common/uart_ring.c firmware/boards/common/data_ready.c \
                 firmware/boards/common/hal_cortexm.c
@@ -52,20 +59,20 @@ $(FW_BUILD)/$(1)/$(2).elf: $(3) $$(FW_HDRS) $$(FW_LIB_$(1)) $$(FW_PROFILES_H) $(
 endef
 
 # The application: qemu boards fly the drone-like profile (make demo), -test images the fixed test profile.
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE)))
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-test,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_NOMAG))))
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mag,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_MAG_DIST))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE $(FW_MAGDEF_$(b)))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-test,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mag,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_MAG_DIST),$(FW_MAGLD_$(b)))))
 # Sensor fault images: a chip with the wrong WHO_AM_I, and no chip at all (every transfer NACKs).
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-wrongchip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_WHOAMI=0x70 $(FW_NOMAG))))
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-nochip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_ADDR=0 $(FW_NOMAG))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-wrongchip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_WHOAMI=0x70 $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-nochip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_ADDR=0 $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 # A sensor that answers late (from 2.5 s after power-up on): the retry path, with nothing periodic to wake the app.
 # The sensor answers, but its INT pin is not wired.
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-noint,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_NO_INT=1 $(FW_NOMAG))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-noint,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_NO_INT=1 $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 # A main loop that hangs in flight (tests/e2e/test_fw_reboot.py): the drone profile, and the first bus transfer from
 # model ms 14680 on never returns; the board's watchdog (qemu-m3 only) resets it, 1.5 s of model time later under
 # QEMU (docs/FIRMWARE.md), at 1.3 s into a cycle of the profile.
 $(eval $(call fw_image,qemu-m3,imuq-hang,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,qemu-m3) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE -DSIM_HANG_AT_MS=14680u $(FW_NOMAG)))
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-late,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DSIM_STARTUP_MS=2500u $(FW_NOMAG))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-late,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DSIM_STARTUP_MS=2500u $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 # Mounting (tests/e2e/test_fw_mount.py): the simulated chip sits rotated on the body (SIM_MOUNT_X/Y/Z: the signed
 # sensor axis along body x, y, z) and the firmware undoes it (FW_MOUNT, the same rotation as an IMUQ_MOUNT_* name);
 # imuq-rotated leaves FW_MOUNT at the identity (RAW frames in the chip's axes).
@@ -73,12 +80,12 @@ FW_TEST_MOUNT_qemu-m3 := -DFW_MOUNT=IMUQ_MOUNT_PYPZPX
 FW_TEST_SIM_MOUNT_qemu-m3 := -DSIM_MOUNT_X=2 -DSIM_MOUNT_Y=3 -DSIM_MOUNT_Z=1
 FW_TEST_MOUNT_qemu-m0 := -DFW_MOUNT=IMUQ_MOUNT_NXNZNY
 FW_TEST_SIM_MOUNT_qemu-m0 := -DSIM_MOUNT_X=-1 -DSIM_MOUNT_Y=-3 -DSIM_MOUNT_Z=-2
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mount,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_TEST_SIM_MOUNT_$(b)) $(FW_TEST_MOUNT_$(b)) $(FW_NOMAG))))
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-rotated,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_TEST_SIM_MOUNT_$(b)) $(FW_NOMAG))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mount,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_TEST_SIM_MOUNT_$(b)) $(FW_TEST_MOUNT_$(b)) $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-rotated,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_TEST_SIM_MOUNT_$(b)) $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 # Benchmark: the test image that stops after FW_BENCH_N samples and prints its per-sample tick sums.
 FW_BENCH_N := 4000
 # (both on the product's memory map: on qemu-m0 the measuring code fits the 32 KB / 6 KB budget beside the app)
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-bench,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DFW_BENCH_SAMPLES=$(FW_BENCH_N)u $(FW_NOMAG))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-bench,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DFW_BENCH_SAMPLES=$(FW_BENCH_N)u $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 # On-device golden vectors: tests/vectors (lead) replayed on the Cortex-M0 and -M3, exit status = mismatches.
 FW_GOLDEN_SRCS := firmware/tests/golden_main.c tests/vectors/golden.c tests/vectors/golden_runner.c firmware/common/ringbuf.c
 $(eval $(call fw_image,qemu-m3,golden,$(FW_GOLDEN_SRCS) $(call FW_BOARD_SRCS,qemu-m3) $(FW_QEMU_SRCS),-Itests/vectors))

@@ -247,7 +247,9 @@ static void filter_start(app_t *a)
     s.gyro_range = (imuq_gyro_range_t)a->cfg.gyro_fs;
     s.accel_range = (imuq_accel_range_t)a->cfg.accel_fs;
     FW_AHRS(init)(&a->ahrs, &s);
+#if FW_MAG
     FW_HEADING(init)(&a->mag.heading, NULL);
+#endif
     a->mag.have_last = false;
     a->mag.hflags = 0;
     a->mag.next_poll_us = hal_micros();
@@ -260,6 +262,7 @@ static void filter_start(app_t *a)
 /* m->cal (the wire's Q16.16) into the library's calibration of the filter's arithmetic. */
 static void magcal_load(app_mag_t *m)
 {
+#if FW_MAG
     for (unsigned i = 0; i < 12u; i++) {
 #ifdef IMUQ_FW_ARITH_F32
         float v = (float)m->cal[i] / 65536.0f;
@@ -272,6 +275,9 @@ static void magcal_load(app_mag_t *m)
             m->magcal.matrix[i - 3u] = v;
         }
     }
+#else
+    (void)m;
+#endif
 }
 
 static void mag_init(app_mag_t *m)
@@ -285,7 +291,11 @@ static void mag_init(app_mag_t *m)
     qmc5883l_config_default(&m->cfg);
     qmc5883l_scale(&m->cfg, &m->num, &m->den);
     m->period_us = 1000000u / qmc5883l_rate_hz(&m->cfg);
+#if FW_MAG
     qmc5883l_status_t st = qmc5883l_init(&m->dev, &m->cfg);
+#else
+    qmc5883l_status_t st = QMC5883L_ERR_BUS; /* built without the magnetometer: never probed */
+#endif
     m->present = st == QMC5883L_OK;
     m->sensor = st == QMC5883L_OK ? IMUQ_SENSOR_OK
                                   : (st == QMC5883L_ERR_CHIP_ID ? IMUQ_SENSOR_WRONG_ID : IMUQ_SENSOR_NO_RESPONSE);
@@ -302,6 +312,8 @@ static void mag_report(app_t *a)
         add_str(&l, " Hz, 1/");
         add_u32(&l, m->den);
         add_str(&l, " uT per count: 9-axis");
+    } else if (!FW_MAG) {
+        add_str(&l, "qmc5883l: not built in (FW_MAG=0): 6-axis");
     } else {
         add_str(&l, m->sensor == IMUQ_SENSOR_WRONG_ID ? "qmc5883l: wrong chip id " : "qmc5883l: none at 0x0d");
         if (m->sensor == IMUQ_SENSOR_WRONG_ID) {
@@ -320,6 +332,7 @@ static void mag_sample(app_t *a, uint32_t t_us, imuq_raw_sample_t *r)
 {
     app_mag_t *m = &a->mag;
     r->has_mag = m->present ? 1u : 0u;
+#if FW_MAG
     if (!m->present || !((int32_t)(t_us - m->next_poll_us) >= 0)) {
         return;
     }
@@ -354,6 +367,10 @@ static void mag_sample(app_t *a, uint32_t t_us, imuq_raw_sample_t *r)
 #endif
     m->hflags = (uint16_t)(FW_HEADING(update)(&m->heading, &a->ahrs, ut, dt) & 0xFFFFu);
     m->samples++;
+#else
+    (void)a;
+    (void)t_us;
+#endif
 }
 
 /* SET_MAGCAL: one part into the stage; with all parts there, the calibration is applied (from the next reading on). */
@@ -502,6 +519,7 @@ static void send_frames(app_t *a, const imuq_raw_sample_t *rs)
         imuq_ahrs_output_t out;
         FW_AHRS(get_output)(&a->ahrs, &out);
         imuq_orientation_t o = {t_us, out.q, (uint16_t)(out.flags & 0xFFFFu)};
+#if FW_MAG
         if (a->mag.present) { /* 9-axis: the 6-axis attitude turned by the heading (the 6-axis one, bit for bit,
                                  until the heading has a field) */
 #ifdef IMUQ_FW_ARITH_F32
@@ -514,6 +532,7 @@ static void send_frames(app_t *a, const imuq_raw_sample_t *rs)
             o.q = FW_HEADING(get_quat)(&a->mag.heading, &a->ahrs);
 #endif
         }
+#endif
         if (a->link.text_mode) {
             char line[IMUQ_TEXT_LINE_MAX];
             size_t n = imuq_text_orientation(&o, line, sizeof line);

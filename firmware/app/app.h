@@ -39,6 +39,14 @@ typedef imuq_magcal_q16_t fw_magcal_t;
 #define FW_ARITH IMUQ_ARITH_Q16
 #endif
 
+/* The magnetometer (a QMC5883L beside the MPU-6050): FW_MAG 1 (the default) reads it when it answers at boot and
+ * runs 9-axis (the heading module); a board that answers nothing at 0x0D runs 6-axis and says so in HELLO. FW_MAG 0
+ * builds without it (no driver, no heading module: the qemu-m0 product image, whose 32 KB budget the heading module
+ * does not fit beside the simulated MPU-6050, mk/firmware.mk); HELLO then says "none" as well. */
+#ifndef FW_MAG
+#define FW_MAG 1
+#endif
+
 /* HELLO's firmware version bytes: the release version of lib/include/imuq/version.h */
 #define FW_VERSION_MAJOR IMUQ_VERSION_MAJOR
 #define FW_VERSION_MINOR IMUQ_VERSION_MINOR
@@ -98,8 +106,10 @@ typedef struct {
     int32_t cal[12];      /* the calibration in use, wire format (offset uT, matrix row-major; Q16.16) */
     int32_t cal_stage[12]; /* SET_MAGCAL parts received since the last one applied */
     uint8_t cal_parts;    /* bit k: part k is in cal_stage */
+#if FW_MAG
     fw_magcal_t magcal;   /* cal in the library's form */
     fw_heading_t heading; /* the library's heading state beside the 6-axis filter */
+#endif
 } app_mag_t;
 
 typedef struct {

@@ -21,39 +21,38 @@ void qmc5883l_model_init(qmc5883l_model_t *m, const qmc5883l_field_t *field)
     reset_regs(m);
 }
 
-/* sum of a[i] * b[i] (Q2.30 x nT) / 2^30, rounded half away from zero */
-static int32_t dot_q30(const int32_t a[3], const int32_t b[3])
+/* q (Q2.30) x v (nT) / 2^30, rounded half away from zero (sign-magnitude: no shift of a negative value) */
+static int32_t mul_q30(int32_t q, int32_t v)
 {
-    int64_t s = (int64_t)a[0] * b[0] + (int64_t)a[1] * b[1] + (int64_t)a[2] * b[2];
-    uint64_t mag = s < 0 ? (uint64_t)0 - (uint64_t)s : (uint64_t)s;
+    int64_t p = (int64_t)q * v;
+    uint64_t mag = p < 0 ? (uint64_t)0 - (uint64_t)p : (uint64_t)p;
     mag = (mag + ((uint64_t)1 << 29)) >> 30;
-    return s < 0 ? -(int32_t)mag : (int32_t)mag;
+    return p < 0 ? -(int32_t)mag : (int32_t)mag;
 }
 
-static int32_t mul30(int32_t a, int32_t b)
+/* a x b, a unit-less Q2.30, b nT */
+static void cross(const int32_t a[3], const int32_t b[3], int32_t out[3])
 {
-    return (int32_t)(((int64_t)a * b) / ((int64_t)1 << 30)); /* the matrix only: truncation, |error| < 2^-30 */
+    for (unsigned i = 0; i < 3u; i++) {
+        const unsigned j = (i + 1u) % 3u, k = (i + 2u) % 3u;
+        out[i] = mul_q30(a[j], b[k]) - mul_q30(a[k], b[j]);
+    }
 }
 
 void qmc5883l_model_field_nt(const qmc5883l_model_t *m, const int32_t q[4], uint32_t ms, int32_t out_nt[3])
 {
-    const int32_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const int32_t one = (int32_t)1 << 30;
-    /* the columns of R (body -> earth) are the body axes in earth: body field b_i = column i . earth field */
-    int32_t c[3][3];
-    c[0][0] = (int32_t)(one - 2 * ((int64_t)mul30(y, y) + mul30(z, z)));
-    c[0][1] = (int32_t)(2 * ((int64_t)mul30(x, y) + mul30(w, z)));
-    c[0][2] = (int32_t)(2 * ((int64_t)mul30(x, z) - mul30(w, y)));
-    c[1][0] = (int32_t)(2 * ((int64_t)mul30(x, y) - mul30(w, z)));
-    c[1][1] = (int32_t)(one - 2 * ((int64_t)mul30(x, x) + mul30(z, z)));
-    c[1][2] = (int32_t)(2 * ((int64_t)mul30(y, z) + mul30(w, x)));
-    c[2][0] = (int32_t)(2 * ((int64_t)mul30(x, z) + mul30(w, y)));
-    c[2][1] = (int32_t)(2 * ((int64_t)mul30(y, z) - mul30(w, x)));
-    c[2][2] = (int32_t)(one - 2 * ((int64_t)mul30(x, x) + mul30(y, y)));
+    /* earth -> body is the inverse rotation: with u = -(x, y, z), t = 2 u x B, b = B + w t + u x t */
     const qmc5883l_field_t *f = m->field;
+    const int32_t u[3] = {-q[1], -q[2], -q[3]};
+    int32_t t[3], c[3];
+    cross(u, f->earth_nt, t);
+    for (unsigned i = 0; i < 3u; i++) {
+        t[i] *= 2; /* |t| <= 2 |B| < 2^31 */
+    }
+    cross(u, t, c);
     const int on = f->dist_off_ms > f->dist_on_ms && ms >= f->dist_on_ms && ms < f->dist_off_ms;
     for (unsigned i = 0; i < 3u; i++) {
-        out_nt[i] = dot_q30(c[i], f->earth_nt) + (on ? f->dist_nt[i] : 0);
+        out_nt[i] = f->earth_nt[i] + mul_q30(q[0], t[i]) + c[i] + (on ? f->dist_nt[i] : 0);
     }
 }
 

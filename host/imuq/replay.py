@@ -359,7 +359,7 @@ class BootReplay:
                     if mag is None:
                         raise ReplayError(f"boot {self.k}: the hello names a magnetometer but the log has no "
                                           f"magnetometer columns")
-                    out[i:j] = f.run(raw[i:j], dt[i:j], mag[i:j])
+                    out[i:j] = f.run(raw[i:j], dt[i:j], t[i:j], mag[i:j])
                 else:
                     out[i:j] = f.run(raw[i:j], dt[i:j])[0]
             i = j
@@ -402,42 +402,38 @@ class BootReplay:
 
 
 class _Device9:
-    """The firmware's 9-axis Q16 filter for one boot (imuq._native.heading.Filter9): the 6-axis filter and the
-    heading module, the magnetometer's counts converted and calibrated in C as the device does (HELLO's mag_scale
-    and magcal), a reading used where the device's RAW flags say it gave it to the filter."""
+    """The firmware's 9-axis Q16 filter for one boot (imuq._native.fwreplay.DeviceFilter9), set up from the log's
+    hello: the magnetometer's scale (mag_scale) and the calibration in use (magcal, Q16.16); a reading is used where
+    the device's RAW flags say it gave it to its heading filter."""
 
     def __init__(self, number: int, gyro_fs: int, accel_fs: int, h: Dict[str, str]) -> None:
-        from ._native import heading
-        from ._native.ahrs import ACCEL_RANGES_G, GYRO_RANGES_DPS
+        from ._native import fwreplay, heading
         try:
             num, den = (csvio.parse_int(x) for x in h["mag_scale"].split("/"))
-            cal = [csvio.parse_int(x) for x in h.get("magcal", "0,0,0,65536,0,0,0,65536,0,0,0,65536").split(",")]
+            cal = [csvio.parse_int(x) for x in h["magcal"].split(",")]
         except (KeyError, ValueError):
             raise ReplayError(f"boot {number}: the log's hello names a magnetometer without a usable mag_scale / "
                               f"magcal: {h}") from None
         if len(cal) != 12 or den <= 0 or num < 0:
             raise ReplayError(f"boot {number}: the log's hello has a bad magnetometer scale or calibration: {h}")
-        self.scale = (num, den)
-        q16 = np.asarray(cal, np.float64) / 65536.0  # exact: the device's Q16.16 values
-        self.cal = heading.MagCal(offset_ut=q16[:3], matrix=q16[3:].reshape(3, 3))
-        self.filter = heading.Filter9("q16", GYRO_RANGES_DPS[gyro_fs], ACCEL_RANGES_G[accel_fs])
-        self.calibrating = False
+        q16 = np.asarray(cal, np.float64) / 65536.0  # exact: MagCal rounds them back to the same Q16.16 integers
+        mc = heading.MagCal(offset_ut=q16[:3].tolist(), matrix=q16[3:].reshape(3, 3).tolist())
+        self.dev = fwreplay.DeviceFilter9(gyro_fs, accel_fs, (num, den), mc)
 
-    def run(self, raw: np.ndarray, dt_us: np.ndarray, mag: np.ndarray) -> np.ndarray:
+    @property
+    def calibrating(self) -> bool:
+        return self.dev.calibrating
+
+    def run(self, raw: np.ndarray, dt_us: np.ndarray, t_us: np.ndarray, mag: np.ndarray) -> np.ndarray:
         m = np.asarray(mag, np.int64)
-        ok = (m[:, 3] & RAW_MAG_NEW) != 0
-        q, _flags, _hflags = self.filter.run_raw(np.ascontiguousarray(raw, np.int16), np.asarray(dt_us, np.uint32),
-                                                 np.ascontiguousarray(m[:, :3], np.int16), ok,
-                                                 mag_scale=self.scale, cal=self.cal)
-        return np.asarray(q, np.int32)
+        q, _hflags = self.dev.run(raw, dt_us, t_us, m[:, :3], (m[:, 3] & RAW_MAG_NEW) != 0)
+        return q
 
     def calibrate_start(self) -> None:
-        self.filter.calibrate_start()
-        self.calibrating = True
+        self.dev.calibrate_start()
 
     def calibrate_finish(self) -> int:
-        self.calibrating = False
-        return int(self.filter.calibrate_finish())
+        return self.dev.calibrate_finish()
 
 
 def read_raw_log(path: PathLike) -> List[DeviceSegment]:

@@ -29,7 +29,8 @@ def test_sensor_fault_reported(board, name, sensor_id, code, text):
     texts = [m.text for m in msgs if isinstance(m, P.Text) and not m.text.startswith("qmc5883l:")]
     assert texts and all(text in t for t in texts), texts
     # the magnetometer's line: these images have none on the bus (SIM_MAG=0), and HELLO says so
-    assert "qmc5883l: none at 0x0d: 6-axis" in [m.text for m in msgs if isinstance(m, P.Text)]
+    mag_lines = [m.text for m in msgs if isinstance(m, P.Text) and m.text.startswith("qmc5883l:")]
+    assert len(mag_lines) == 1 and mag_lines[0].endswith(": 6-axis"), mag_lines
     assert hello.mag_chip == P.MAG_NONE
     status = [m for m in msgs if isinstance(m, P.Status)]
     assert all(st.sensor == code and st.samples == 0 for st in status)
