@@ -19,7 +19,8 @@ from exact import ONE, QMAX, QMIN, qconj, qdot, qmul, rotate, to_q16, val  # noq
 OPS = ["G_Q16_MUL", "G_Q16_DIV", "G_Q16_SQRT", "G_Q16_ADD", "G_Q16_SUB", "G_Q16_FROM_INT", "G_Q16_FROM_FLOAT",
        "G_Q16_TO_FLOAT", "G_Q16_SIN", "G_Q16_COS", "G_Q16_ATAN2", "G_Q16_ASIN",
        "G_QUAT_MUL", "G_QUAT_DOT", "G_QUAT_NORM", "G_QUAT_SCALE", "G_QUAT_ROTATE", "G_QUAT_MATRIX",
-       "G_QUAT_NORMALIZE", "G_QUAT_INVERSE", "G_QUAT_DIV", "G_QUAT_AXIS_ANGLE"]
+       "G_QUAT_NORMALIZE", "G_QUAT_INVERSE", "G_QUAT_DIV", "G_QUAT_AXIS_ANGLE",
+       "G_MAG_COUNTS_TO_UT", "G_MAGCAL_APPLY"]
 EXTREMES = [0, 1, -1, QMAX, QMIN, ONE, -ONE, ONE // 2, -(ONE // 2), 3, -3, 0x12345678, -0x12345678]
 
 
@@ -113,6 +114,37 @@ def generate(seed: int = 20261213):
         h = ang / ONE / 2
         add("G_QUAT_AXIS_ANGLE", 1, axis + [ang],
             [nearest(math.cos(h))] + [to_q16(Fraction(math.sin(h)) * val(c)) for c in axis])
+
+    # the magnetometer (imuq/magcal.h): counts -> uT (counts x num / den, rounded once), and the calibration
+    # M (m - offset) (differences saturated, each row's sum exact, rounded once, saturated)
+    def s32(v: int) -> int:
+        return v - (1 << 32) if v >= 1 << 31 else v  # a uint32 as the int32 bits the case holds
+
+    scales = [(1, 30), (1, 120), (3, 20), (1, 1), (0, 7), (5, 0), (2**32 - 1, 1), (1, 2**17), (7, 2**32 - 1),
+              (1000, 3)]
+    counts = [(0, 1, -1), (32767, -32768, 1500), (-32768, -32768, -32768), (12345, -678, 9)]
+    for num, den in scales:
+        for cnt in counts + [tuple(rng.randint(-32768, 32767) for _ in range(3)) for _ in range(3)]:
+            add("G_MAG_COUNTS_TO_UT", 0, list(cnt) + [s32(num), s32(den)],
+                [0 if den == 0 else to_q16(Fraction(c * num, den)) for c in cnt])
+
+    def sat(v: int) -> int:
+        return max(QMIN, min(QMAX, v))
+
+    cal_cases = [((40 * ONE, -20 * ONE, 30 * ONE), (ONE, 0, 0), ONE, 0),
+                 ((QMAX, QMIN, 0), (QMIN, QMAX, 0), QMAX, QMIN),
+                 ((QMIN, QMAX, 1), (QMAX, QMIN, -1), QMAX, QMAX),
+                 ((3, -3, 5), (0, 0, 0), ONE // 2, 1)]
+    for _ in range(30):
+        m = tuple(rng.randint(-100 * ONE, 100 * ONE) for _ in range(3))
+        off = tuple(rng.randint(-60 * ONE, 60 * ONE) for _ in range(3))
+        cal_cases.append((m, off, rng.randint(ONE // 2, 2 * ONE), rng.randint(-ONE // 8, ONE // 8)))
+    for m, off, a_, b_ in cal_cases:
+        nb = QMAX if b_ == QMIN else -b_
+        mat = [[a_, b_, nb], [b_, a_, b_], [nb, b_, a_]]
+        d = [sat(m[i] - off[i]) for i in range(3)]
+        add("G_MAGCAL_APPLY", 0, list(m) + list(off) + [a_, b_],
+            [to_q16(Fraction(sum(mat[r][j] * d[j] for j in range(3)), ONE * ONE)) for r in range(3)])
     return cases
 
 

@@ -40,6 +40,24 @@ static unsigned run_case(const golden_case_t *c, int32_t out[9])
     case G_QUAT_INVERSE: p = imuq_quat_inverse_q16(p); break;
     case G_QUAT_DIV: p = imuq_quat_div_q16(p, q); break;
     case G_QUAT_AXIS_ANGLE: v.x = a[0]; v.y = a[1]; v.z = a[2]; p = imuq_quat_from_axis_angle_q16(v, a[3]); break;
+    case G_MAG_COUNTS_TO_UT: {
+        const int16_t cnt[3] = {(int16_t)a[0], (int16_t)a[1], (int16_t)a[2]};
+        v = imuq_mag_counts_to_ut_q16(cnt, (uint32_t)a[3], (uint32_t)a[4]);
+        out[0] = v.x; out[1] = v.y; out[2] = v.z;
+        return 3;
+    }
+    case G_MAGCAL_APPLY: {
+        imuq_magcal_q16_t cal;
+        const int32_t nb = a[7] == INT32_MIN ? INT32_MAX : -a[7];
+        cal.offset[0] = a[3]; cal.offset[1] = a[4]; cal.offset[2] = a[5];
+        cal.matrix[0] = a[6]; cal.matrix[1] = a[7]; cal.matrix[2] = nb;
+        cal.matrix[3] = a[7]; cal.matrix[4] = a[6]; cal.matrix[5] = a[7];
+        cal.matrix[6] = nb; cal.matrix[7] = a[7]; cal.matrix[8] = a[6];
+        v.x = a[0]; v.y = a[1]; v.z = a[2];
+        v = imuq_magcal_apply_q16(&cal, v);
+        out[0] = v.x; out[1] = v.y; out[2] = v.z;
+        return 3;
+    }
     default: return 0;
     }
     out[0] = p.w; out[1] = p.x; out[2] = p.y; out[3] = p.z;

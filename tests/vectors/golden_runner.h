@@ -9,6 +9,8 @@ enum golden_op {
     G_Q16_SIN, G_Q16_COS, G_Q16_ATAN2, G_Q16_ASIN,
     G_QUAT_MUL, G_QUAT_DOT, G_QUAT_NORM, G_QUAT_SCALE, G_QUAT_ROTATE, G_QUAT_MATRIX,
     G_QUAT_NORMALIZE, G_QUAT_INVERSE, G_QUAT_DIV, G_QUAT_AXIS_ANGLE,
+    G_MAG_COUNTS_TO_UT, /* in: counts x, y, z, num, den (uint32 bits): imuq_mag_counts_to_ut_q16 */
+    G_MAGCAL_APPLY,     /* in: m x, y, z, offset x, y, z, a, b: matrix [[a, b, -b], [b, a, b], [-b, b, a]] */
     G_OP_COUNT
 };
 
