@@ -17,9 +17,13 @@ from typing import Dict, List, Tuple
 
 PARTS: List[Tuple[str, str]] = [  # (path fragment, part), first match wins
     ("lib/src/frame.c", "wire codec (lib frame.c)"),
+    ("lib/src/heading", "heading (lib, 9-axis)"),
+    ("lib/src/magcal", "magnetometer calibration (lib)"),
     ("lib/src/", "filter and maths (lib)"),
     ("firmware/app/", "application (app, link)"),
+    ("firmware/drivers/qmc5883l", "QMC5883L driver"),
     ("firmware/drivers/", "MPU-6050 driver"),
+    ("firmware/sim/qmc5883l", "simulated QMC5883L (QEMU only)"),
     ("firmware/sim/", "simulated MPU-6050 (QEMU only)"),
     ("firmware/", "board, start-up, HAL"),
 ]

@@ -104,6 +104,7 @@ $(FW_BUILD)/stm32f411/defines: fw-defines-check
 	arm-none-eabi-objcopy -O ihex $< $@
 
 FW_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(FW_BUILD)/$(b)/imuq.elf $(FW_BUILD)/$(b)/imuq-test.elf) \
+             $(FW_BUILD)/qemu-m0/imuq-mag.elf \
              $(FW_BUILD)/stm32f411/imuq.elf $(FW_BUILD)/stm32f411/imuq.bin $(FW_BUILD)/stm32f411/imuq.hex
 
 .PHONY: fw fw-size test-fw-e2e bench-fw
@@ -114,8 +115,10 @@ FIRMWARE_TARGETS += fw
 # then where it goes, by part of the project (bench/fw_parts.py).
 fw-size: $(FW_IMAGES)
 	@bash scripts/fw-size.sh $(FW_BUILD)/qemu-m0/imuq.elf:32768:6144 $(FW_BUILD)/qemu-m3/imuq.elf::: \
-	  $(FW_BUILD)/stm32f411/imuq.elf:::
-	@$(PYTHON) bench/fw_parts.py $(FW_BUILD)/qemu-m0/imuq.elf $(FW_BUILD)/qemu-m3/imuq.elf $(FW_BUILD)/stm32f411/imuq.elf
+	  $(FW_BUILD)/stm32f411/imuq.elf::: $(FW_BUILD)/qemu-m0/imuq-mag.elf:::
+	@echo "qemu-m0 imuq-mag (9-axis) against the 32 KB / 6 KB budget: not yet within it (docs/FIRMWARE.md, Sizes)"
+	@$(PYTHON) bench/fw_parts.py $(FW_BUILD)/qemu-m0/imuq.elf $(FW_BUILD)/qemu-m3/imuq.elf $(FW_BUILD)/stm32f411/imuq.elf \
+	  $(FW_BUILD)/qemu-m0/imuq-mag.elf
 SIZE_TARGETS += fw-size
 
 # End-to-end: the QEMU boards stream to pytest (tests/e2e), bit-exact replay through build/libimuq.so.
