@@ -97,3 +97,66 @@ def test_frames_lost_on_the_link_are_noted_but_a_longer_interval_is_not(tmp_path
     src.write_text("\n".join(lines) + "\n")
     p = _cli("replay", str(src), "-o", str(dst), "--force")
     assert p.returncode == 0 and "2 frames lost on the link" in p.stderr and "bit for bit" not in p.stdout
+
+
+# ---- protocol 3: a raw log of a device with a magnetometer ---------------------------------------------------
+HELLO9 = (HELLO.replace("protocol=1", "protocol=3") + " reason=boot mag=qmc5883l mag_id=0xff mag_rate=100Hz "
+          "mag_scale=1/30 magcal=0,0,0,65536,0,0,0,65536,0,0,0,65536")
+HEADER9 = HEADER + ",raw_mx,raw_my,raw_mz,mag_flags"
+
+
+def _write9(path: Path, n: int, bad_row: int = -1, bad: str = "") -> np.ndarray:
+    raw = np.array([(10 + k % 3, -5, 2048, 3, -2 + k % 2, 1) for k in range(n)], dtype=np.int16)
+    lines = ["# imuq flight log, protocol 3, source x", f"# hello: {HELLO9}", HEADER9]
+    for k in range(n):
+        mag = "650,-40,-1300,1" if k % 10 == 3 else "0,0,0,0"
+        lines.append(_row(2000 + 1000 * k, tuple(raw[k])) + "," + (bad if k == bad_row else mag))
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return raw
+
+
+def test_nine_axis_log_replays_through_the_heading_filter(tmp_path: Path) -> None:
+    """The magnetometer columns go to the device's 9-axis filter (fwreplay.DeviceFilter9: a reading where the
+    flags say the device gave it to its heading filter): the attitude is the 6-axis one turned about up only
+    (inclination bit-near the 6-axis replay's), turned once the heading has a field."""
+    from imuq._native import heading
+    src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+    raw = _write9(src, 60)
+    assert replay.raw_log_has_mag(src)
+    segs = replay.read_raw_log(src)
+    assert segs[0].mag.shape == (60, 4) and int(segs[0].mag[3, 3]) == 1 and int(segs[0].mag[3, 0]) == 650
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode == 0 and "bit for bit" in p.stdout and "note" not in p.stderr, (p.stdout, p.stderr)
+    assert "9-axis" in dst.read_text().splitlines()[0]
+    est = np.rint(csvio.read_quat_csv(dst).q * 65536).astype(np.int64)
+    m = segs[0].mag
+    dev = fwreplay.DeviceFilter9(3, 3, (1, 30), heading.MagCal())
+    q9, hf = dev.run(raw, np.full(60, 1000, np.uint32), segs[0].t_us, m[:, :3], m[:, 3] == 1)
+    assert np.array_equal(est, q9.astype(np.int64))
+    assert np.all(hf[:3] == 0) and np.all(hf[3:] != 0)  # flags from the first reading on
+    q6, _, _ = fwreplay.replay_q16(raw, np.full(60, 1000, np.uint32), 3, 3, [])
+    assert np.array_equal(q9[:3], q6[:3])  # no reading yet: the 6-axis attitude, bit for bit
+
+    def up(q: np.ndarray) -> np.ndarray:  # earth up in body axes: what the heading must not change
+        w, x, y, z = (q.astype(np.float64) / 65536.0).T
+        return np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z], -1)
+    assert np.abs(up(q9) - up(q6)).max() < 1e-3
+    assert not np.array_equal(q9, q6)  # the heading found the field: turned about up
+
+
+def test_nine_axis_log_with_bad_magnetometer_columns_says_which(tmp_path: Path) -> None:
+    for bad, what in (("650,-40,-1300,300", "mag_flags=300"), ("40000,0,0,1", "raw_mx=40000")):
+        src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+        _write9(src, 30, bad_row=7, bad=bad)
+        p = _cli("replay", str(src), "-o", str(dst))
+        assert p.returncode != 0 and "Traceback" not in p.stderr and what in p.stderr, p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1 and f"{src}:11" in p.stderr, p.stderr
+        assert not dst.exists()
+
+
+def test_nine_axis_hello_without_its_scale_is_refused(tmp_path: Path) -> None:
+    src, dst = tmp_path / "flight.raw.csv", tmp_path / "est.csv"
+    _write9(src, 20)
+    src.write_text(src.read_text().replace(" mag_scale=1/30", ""), encoding="utf-8")
+    p = _cli("replay", str(src), "-o", str(dst))
+    assert p.returncode != 0 and "Traceback" not in p.stderr and "mag_scale" in p.stderr, p.stderr
