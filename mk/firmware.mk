@@ -15,8 +15,9 @@ FW_APP_SRCS := $(sort $(wildcard firmware/app/*.c)) firmware/common/ringbuf.c fi
                firmware/drivers/qmc5883l.c
 FW_QEMU_SRCS := firmware/boards/common/qemu_sim.c firmware/boards/common/semihost.c firmware/sim/mpu6050_model.c \
                 firmware/sim/qmc5883l_model.c
-# The QEMU boards' magnetometer (firmware/sim/qmc5883l_model.c) is on the bus of the imuq (demo) and imuq-mag*
-# images; the other test images are built without it (SIM_MAG=0: 6-axis, as before the magnetometer).
+# The QEMU boards' magnetometer (firmware/sim/qmc5883l_model.c) is on the bus of the imuq-mag images; the demo
+# (imuq) and the other test images are built without it (SIM_MAG=0: 6-axis, as before the magnetometer; the
+# firmware finds no chip at 0x0D and says so in HELLO).
 FW_NOMAG := -DSIM_MAG=0
 # imuq-mag: the test profile with the magnetometer, and a magnet on the board from model ms 16000 to 20000
 FW_MAG_DIST := -DSIM_MAG_DIST_ON_MS=16000u -DSIM_MAG_DIST_OFF_MS=20000u
@@ -59,7 +60,7 @@ $(FW_BUILD)/$(1)/$(2).elf: $(3) $$(FW_HDRS) $$(FW_LIB_$(1)) $$(FW_PROFILES_H) $(
 endef
 
 # The application: qemu boards fly the drone-like profile (make demo), -test images the fixed test profile.
-$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE $(FW_MAGDEF_$(b)))))
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-test,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mag,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_MAG_DIST),$(FW_MAGLD_$(b)))))
 # Sensor fault images: a chip with the wrong WHO_AM_I, and no chip at all (every transfer NACKs).
