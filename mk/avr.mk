@@ -18,9 +18,10 @@ $(AVR_BUILD)/lib/%.o: lib/src/%.c $(AVR_LIB_HDRS) $(DEPS_STAMP)
 $(AVR_BUILD)/libimuq.a: $(AVR_OBJS)
 	rm -f $@ && $(AVR_AR) rcs $@ $^
 
-# the AVR side of the mailbox tests
+# the AVR side of the mailbox tests (the golden runner with every op, the magnetometer's included, is 33 KB:
+# linked with the large text region and run on the ATmega1284P core, as the filter)
 $(AVR_BUILD)/golden.elf: tests/avr/avr_golden.c tests/vectors/golden_runner.c $(AVR_TEST_HDRS) $(AVR_BUILD)/libimuq.a
-	$(AVR_CC) $(AVR_CFLAGS) -Itests/vectors $< $(AVR_BUILD)/libimuq.a -Wl,--gc-sections -o $@
+	$(AVR_CC) $(AVR_CFLAGS) -Itests/vectors $< $(AVR_BUILD)/libimuq.a -Wl,--gc-sections $(AVR_BIG_TEXT) -o $@
 # The filter alone is more AVR code than the Uno's 32 KB (docs/PERFORMANCE.md, AVR): the ATmega328P build is
 # linked with a 128 KB text region and run on simavr's ATmega1284P (same core, same cycles per instruction).
 AVR_BIG_TEXT := -Wl,--defsym=__TEXT_REGION_LENGTH__=128K
@@ -42,7 +43,7 @@ test-avr-lib: $(AVR_BUILD)/libimuq.a
 	@bash scripts/check-symbols.sh avr-nm $(AVR_BUILD)/libimuq.a
 	@$(AVR_SIZE) -t $(AVR_OBJS) | tail -1 | awk '{print "library for the ATmega328P: warning-free, " $$1 " B of text in all (before --gc-sections)"}'
 test-avr-golden: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/golden.elf
-	$(AVR_BUILD)/simavr_run golden $(AVR_BUILD)/golden.elf
+	$(AVR_BUILD)/simavr_run --core atmega1284p golden $(AVR_BUILD)/golden.elf
 test-avr-filter: $(AVR_BUILD)/simavr_run $(AVR_BUILD)/filter-q16.elf $(AVR_BUILD)/filter-f32.elf
 	$(AVR_BUILD)/simavr_run --core atmega1284p filter q16 $(AVR_BUILD)/filter-q16.elf
 	$(AVR_BUILD)/simavr_run --core atmega1284p filter f32 $(AVR_BUILD)/filter-f32.elf
