@@ -63,6 +63,8 @@ endef
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_DRONE $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-test,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-mag,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST $(FW_MAG_DIST),$(FW_MAGLD_$(b)))))
+# imuq-magsat: a magnet strong enough to drive the chip out of range (1.5 mT on body x: OVL) from 12 s to 14 s
+$(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-magsat,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_PROFILE=SIM_PROFILE_TEST -DSIM_MAG_DIST_ON_MS=12000u -DSIM_MAG_DIST_OFF_MS=14000u -DSIM_MAG_DIST_SAT=1,$(FW_MAGLD_$(b)))))
 # Sensor fault images: a chip with the wrong WHO_AM_I, and no chip at all (every transfer NACKs).
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-wrongchip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_WHOAMI=0x70 $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
 $(foreach b,$(FW_QEMU_BOARDS),$(eval $(call fw_image,$(b),imuq-nochip,$(FW_APP_SRCS) $(call FW_BOARD_SRCS,$(b)) $(FW_QEMU_SRCS),-DSIM_ADDR=0 $(FW_NOMAG) $(FW_MAGDEF_$(b)))))
@@ -123,7 +125,7 @@ fw-size: $(FW_IMAGES)
 SIZE_TARGETS += fw-size
 
 # End-to-end: the QEMU boards stream to pytest (tests/e2e), bit-exact replay through build/libimuq.so.
-FW_E2E_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(foreach n,imuq imuq-test imuq-mag imuq-wrongchip imuq-nochip imuq-late imuq-noint imuq-mount imuq-rotated,$(FW_BUILD)/$(b)/$(n).elf))
+FW_E2E_IMAGES := $(foreach b,$(FW_QEMU_BOARDS),$(foreach n,imuq imuq-test imuq-mag imuq-magsat imuq-wrongchip imuq-nochip imuq-late imuq-noint imuq-mount imuq-rotated,$(FW_BUILD)/$(b)/$(n).elf))
 FW_E2E_IMAGES += $(FW_BUILD)/qemu-m3/imuq-hang.elf
 # (and the stm32f411 image: its start-up runs in Unicorn against a register model of the chip, tests/e2e/f411model.py)
 FW_E2E_IMAGES += $(FW_BUILD)/stm32f411/imuq.elf

@@ -71,9 +71,9 @@ static void measure(qmc5883l_model_t *m, const int32_t q[4])
     uint8_t st = (uint8_t)(m->regs[QMC5883L_REG_STATUS] & QMC5883L_ST_DRDY ? QMC5883L_ST_DOR : 0u);
     st = (uint8_t)(st | (m->regs[QMC5883L_REG_STATUS] & QMC5883L_ST_DOR)); /* DOR stays until a data read */
     for (unsigned i = 0; i < 3u; i++) {
-        /* counts = nT x per_ut / 1000, rounded half away from zero; |b| is held below 10 G (1e6 nT: 120e6 < 2^31,
-         * and far beyond the 16-bit outputs, so the clipping below still happens) */
-        const int32_t lim = 1000000;
+        /* counts = nT x per_ut / 1000, rounded half away from zero; |b| is held within 20 G (2e6 nT: x 120 <
+         * 2^31, and beyond the 16-bit outputs at either range, 2.7 G / 10.9 G, so the clipping below happens) */
+        const int32_t lim = 2000000;
         const int32_t v = b[i] > lim ? lim : (b[i] < -lim ? -lim : b[i]);
         const uint32_t mag = (uint32_t)(v < 0 ? -v : v) * (uint32_t)per_ut;
         int32_t c = (int32_t)((mag + 500u) / 1000u);

@@ -240,3 +240,32 @@ def test_log_and_replay_bit_for_bit(board, name, mag, tmp_path):
     if mag:
         n_mag = sum(1 for row in raw.rows if int(row[-1]) & P.RAW_MAG_NEW)
         assert n_mag > 0.09 * len(raw.rows)
+
+
+@pytest.mark.parametrize("board", BOARDS)
+def test_out_of_range_readings_flagged_counted_and_not_used(board):
+    """imuq-magsat: a 1.5 mT magnet on body x from 12 s to 14 s drives the chip out of its +-8 G range: every
+    reading then carries the chip's OVL (RAW flag 0x02, counted in STATUS mag_overflows) and none reaches the
+    heading filter: the heading is the gyro's meanwhile, finite, and magnetic again after."""
+    on, off = 12_000_000, 14_000_000
+    msgs, stats, _ = _collect(board, "imuq-magsat", 17_000, False)
+    assert stats.errors == 0
+    raws = [m for m in msgs if isinstance(m, P.RawSample)]
+    read = [r for r in raws if r.mag_flags]
+    inside = [r for r in read if on + 10_000 <= r.t_us < off]
+    outside = [r for r in read if r.t_us < on or r.t_us >= off + 10_000]
+    assert len(inside) > 190 and all(r.mag_flags & P.RAW_MAG_OVERFLOW and not r.mag_new for r in inside)
+    assert all(r.mx == 32767 for r in inside)  # x clipped to the 16-bit range, as the chip does
+    assert outside and all(r.mag_new and not r.mag_flags & P.RAW_MAG_OVERFLOW for r in outside)
+    status = [m for m in msgs if isinstance(m, P.Status)]
+    for st in status:
+        assert st.mag_overflows == sum(1 for r in read if r.mag_flags & P.RAW_MAG_OVERFLOW and r.t_us <= st.t_us)
+        assert st.mag_samples == sum(1 for r in read if r.mag_new and r.t_us <= st.t_us)
+    assert status[-1].mag_overflows >= 190
+    ori = [m for m in msgs if isinstance(m, P.Orientation)]
+    t = np.array([o.t_us for o in ori], np.int64)
+    est = np.array([[o.w, o.x, o.y, o.z] for o in ori], np.float64) / 65536.0
+    herr = _heading_err_deg(est, _magnetic_truth(t))
+    assert np.all(np.isfinite(est))
+    for sel in ((t >= on) & (t < off), t >= off + 1_000_000):
+        assert np.sqrt(np.mean(herr[sel] ** 2)) < 3.0, np.abs(herr[sel]).max()

@@ -58,7 +58,11 @@ typedef char sim_mount_is_a_rotation[(SIM_ABS_(SIM_MOUNT_X) + SIM_ABS_(SIM_MOUNT
 #define SIM_MAG_DIST_OFF_MS 0u
 #endif
 #ifndef SIM_MAG_DIST_NT
+#if defined(SIM_MAG_DIST_SAT) && SIM_MAG_DIST_SAT
+#define SIM_MAG_DIST_NT {1500000, 0, 0} /* 1.5 mT: beyond the +-8 G range's 1.09 mT on x, the chip flags OVL */
+#else
 #define SIM_MAG_DIST_NT {60000, -40000, 30000} /* 78 uT: the norm and the dip change at every attitude */
+#endif
 #endif
 #ifndef SIM_MAG_NOISE
 #define SIM_MAG_NOISE 4u /* counts: +-0.13 uT at +-8 G */
