@@ -269,3 +269,31 @@ def test_out_of_range_readings_flagged_counted_and_not_used(board):
     assert np.all(np.isfinite(est))
     for sel in ((t >= on) & (t < off), t >= off + 1_000_000):
         assert np.sqrt(np.mean(herr[sel] ** 2)) < 3.0, np.abs(herr[sel]).max()
+
+
+def test_send_magcal_and_query_show_the_calibration():
+    """`imuq send magcal ...` sets the device's calibration (its four parts, each ACKed) and `imuq send query` shows
+    it (STATUS), as the device applies it; a bad argument is one line, before any link is opened."""
+    board = "qemu-m3"
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "host"))
+    port = fwqemu.free_port()
+    q = fwqemu.launch(image(board, "imuq-mag"), board, port)
+    try:
+        time.sleep(0.5)
+        url = f"socket://127.0.0.1:{port}"
+        vals = ["1.5", "-2", "0.25", "1.01", "0", "0", "0", "0.99", "0.002", "0", "0.002", "1"]
+        r = subprocess.run([sys.executable, "-m", "imuq.cli", "send", url, "magcal", *vals], capture_output=True,
+                           text=True, env=env, timeout=60)
+        assert r.returncode == 0 and "ok: SET_MAGCAL (4 parts)" in r.stdout, (r.stdout, r.stderr)
+        r = subprocess.run([sys.executable, "-m", "imuq.cli", "send", url, "query"], capture_output=True, text=True,
+                           env=env, timeout=60)
+        assert r.returncode == 0, r.stderr
+        want = ",".join(str(int(math.floor(float(v) * 65536 + 0.5))) for v in vals)
+        assert f"calibration {want}" in r.stdout and "magnetometer: ok" in r.stdout, r.stdout
+        assert f"magcal={want}" in r.stdout  # the QUERY's HELLO
+    finally:
+        fwqemu.stop(q)
+    r = subprocess.run([sys.executable, "-m", "imuq.cli", "send", "socket://127.0.0.1:1", "magcal", "1", "2"],
+                       capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode != 0 and "Traceback" not in r.stderr and "12 numbers" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr

@@ -1,10 +1,11 @@
-"""imuq send PORT CMD [ARG]: device commands (rate, frames, start, stop, calibrate, reset, query, text)."""
+"""imuq send PORT CMD [ARG]: device commands (rate, frames, start, stop, calibrate, reset, query, text, magcal)."""
 from __future__ import annotations
 
 import argparse
 import os
 import time
-from typing import List
+import math
+from typing import List, Union
 
 from .. import protocol as P
 from ..errors import CliError
@@ -20,6 +21,8 @@ COMMANDS = {
     "reset": "reboot the device (prints its boot hello)",
     "query": "print the device's hello and status",
     "text": "text on|off: plain-text lines instead of binary frames",
+    "magcal": "magcal OX OY OZ M11 M12 M13 M21 M22 M23 M31 M32 M33 | identity: magnetometer calibration "
+              "m = M (m_raw - offset), offset in uT",
 }
 
 
@@ -65,7 +68,7 @@ def parse_mask(words: List[str]) -> int:
     return mask
 
 
-def build(cmd: str, arg: List[str]) -> P.Message:
+def build(cmd: str, arg: List[str]) -> Union[P.Message, List[P.Message]]:
     def one_int(name: str, lo: int, hi: int, default: int = -1) -> int:
         if not arg and default >= 0:
             return default
@@ -87,6 +90,23 @@ def build(cmd: str, arg: List[str]) -> P.Message:
         return P.SetFrames(parse_mask(arg))
     if cmd == "calibrate":
         return P.Calibrate(one_int("MS", 0, 65535, default=0))
+    if cmd == "magcal":
+        if [a.lower() for a in arg] == ["identity"]:
+            vals = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        elif len(arg) == 12:
+            try:
+                vals = [float(a) for a in arg]
+            except ValueError:
+                raise CliError("'magcal': the offset and the matrix must be numbers") from None
+        else:
+            raise CliError("'magcal' takes 12 numbers (offset x y z in uT, then the 3x3 matrix row by row) or "
+                           "'identity'")
+        if not all(math.isfinite(v) for v in vals):
+            raise CliError("'magcal': every value must be finite")
+        try:
+            return list(P.magcal_commands(vals[:3], [vals[3:6], vals[6:9], vals[9:12]]))
+        except ValueError as exc:
+            raise CliError(f"'magcal': {exc}") from None
     if cmd == "text":
         if len(arg) != 1 or arg[0].lower() not in ("on", "off", "1", "0"):
             raise CliError("'text' takes on or off")
@@ -97,8 +117,16 @@ def build(cmd: str, arg: List[str]) -> P.Message:
 
 
 def run(args: argparse.Namespace) -> int:
-    msg = build(args.cmd, args.arg)  # argument errors before the link is opened
+    built = build(args.cmd, args.arg)  # argument errors before the link is opened
     with Session(args.port, baud=args.baud) as sess:
+        if isinstance(built, list):  # magcal: its parts, each acknowledged (the device applies it with the last)
+            for part in built:
+                sess.command(part, timeout=min(args.timeout, 3.0))
+            cal = [v for m in built if isinstance(m, P.SetMagcal) for v in (m.v0, m.v1, m.v2)]
+            print(f"ok: SET_MAGCAL ({len(built)} parts) offset {[v / 65536 for v in cal[:3]]} uT, matrix "
+                  f"{[v / 65536 for v in cal[3:]]}")
+            return 0
+        msg = built
         sess.command(msg, timeout=min(args.timeout, 3.0))
         name = P.FrameType(msg.TYPE).name
         if isinstance(msg, P.Query):
@@ -119,6 +147,11 @@ def run(args: argparse.Namespace) -> int:
                       f"{status.bias_y / 65536:+.6f} {status.bias_z / 65536:+.6f}] rad/s, filter flags "
                       f"0x{status.filter_flags:04x}, state 0x{status.state:02x}")
                 print(f"losses: {status.losses_text()}")
+                if status.has_mag:
+                    print(f"magnetometer: {P.SENSOR_NAMES.get(status.mag_sensor or 0, status.mag_sensor)}, "
+                          f"readings {status.mag_samples}, out of range {status.mag_overflows}, skipped "
+                          f"{status.mag_skipped}, i2c errors {status.mag_errors}, heading flags "
+                          f"0x{status.heading_flags or 0:04x}, calibration {','.join(map(str, status.mag_cal or ()))}")
             else:
                 print("status: none received")
         elif isinstance(msg, P.Reset):
