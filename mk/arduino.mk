@@ -9,6 +9,7 @@ ARDUINO_STAMP := $(ARDUINO_LIB)/library.properties
 ARDUINO_INPUTS := $(wildcard arduino/*.in arduino/src/*.h arduino/src/device/* arduino/examples/*/*.ino) \
   $(wildcard lib/include/imuq/*.h lib/src/*.c lib/src/*.h) firmware/app/app.c firmware/app/app.h firmware/app/link.c \
   firmware/app/link.h firmware/drivers/mpu6050.c firmware/drivers/mpu6050.h firmware/drivers/mpu6050_regs.h \
+  firmware/drivers/qmc5883l.c firmware/drivers/qmc5883l.h firmware/drivers/qmc5883l_regs.h \
   firmware/hal.h scripts/gen-arduino-lib.sh LICENSE
 $(ARDUINO_STAMP): $(ARDUINO_INPUTS)
 	@bash scripts/gen-arduino-lib.sh $(ARDUINO_LIB)

@@ -24,6 +24,7 @@ cp "$root"/lib/src/*.c "$root"/lib/src/*.h "$tmp/src/lib/"
 cp "$root/arduino/src/imuq.h" "$root/arduino/src/imuq_device.h" "$tmp/src/"
 cp "$root"/firmware/app/app.c "$root"/firmware/app/app.h "$root"/firmware/app/link.c "$root"/firmware/app/link.h \
    "$root"/firmware/drivers/mpu6050.c "$root"/firmware/drivers/mpu6050.h "$root"/firmware/drivers/mpu6050_regs.h \
+   "$root"/firmware/drivers/qmc5883l.c "$root"/firmware/drivers/qmc5883l.h "$root"/firmware/drivers/qmc5883l_regs.h \
    "$root"/firmware/hal.h "$root"/arduino/src/device/* "$tmp/src/device/"
 # the Arduino build settings before the firmware's defaults, in every device C source (a sketch cannot pass -D)
 for f in "$tmp"/src/device/*.c; do

@@ -10,6 +10,10 @@
 
 #include "imuq/frame.h"
 
+#ifndef FW_MAG
+#define FW_MAG 1 /* the magnetometer's support (app.h): its STATUS part is the longest answer */
+#endif
+
 /* Longest payload the device sends (STATUS with the magnetometer part; HELLO with a 32-byte board name and its
  * magnetometer part is 104). */
 #define LINK_MAX_PAYLOAD IMUQ_STATUS_MAG_LEN
@@ -20,7 +24,7 @@
 #define LINK_ANSWER_MAX                                                                                    \
     (IMUQ_FRAME_WIRE_LEN(IMUQ_ACK_LEN) +                                                                  \
      IMUQ_FRAME_WIRE_LEN(IMUQ_HELLO_LEN + IMUQ_BOARD_NAME_MAX + IMUQ_HELLO_MAG_LEN) +                        \
-     IMUQ_FRAME_WIRE_LEN(IMUQ_STATUS_MAG_LEN) + 1u)
+     IMUQ_FRAME_WIRE_LEN(FW_MAG ? IMUQ_STATUS_MAG_LEN : IMUQ_STATUS_LEN) + 1u)
 #define LINK_CMD_QUEUE 16u  /* commands waiting for the thread (a power of two): a burst of 16 is never dropped */
 #define LINK_CMD_PAYLOAD IMUQ_SET_MAGCAL_LEN /* payload bytes kept per command (the longest, SET_MAGCAL, has 13; the
                                                 rest is ignored) */

@@ -15,6 +15,11 @@
 #ifndef IMUQ_INT_PIN
 #define IMUQ_INT_PIN 2
 #endif
+/* no magnetometer support (FW_MAG, firmware/app/app.h): the heading module would not fit beside the filter on an
+ * ATmega328P, and its STATUS part would take most of the Uno's 256-byte TX ring (kept free for answers) */
+#ifndef FW_MAG
+#define FW_MAG 0
+#endif
 /* 500000 baud is exact at 16 MHz (U2X, UBRR 3); imuq stream --baud 500000 */
 #ifndef IMUQ_BAUD
 #define IMUQ_BAUD 500000UL
