@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import math
 import os
 import queue
 import re
@@ -185,14 +186,16 @@ class TableReader:
     columns are returned too when present (("*",): every column of the header). int_columns are parsed as integers. time_column ("t", or None): its
     values must be finite and strictly increasing (CsvFormatError names the line), except right after a comment
     that starts with allow_time_resets (e.g. "device reset"). parse_data=False: only the header and the comments
-    (a fast scan). progress(done_bytes, total_bytes) is called per block.
+    (a fast scan). empty_nan: columns whose empty fields read as nan (a sensor that has no sample on that row,
+    e.g. a slower magnetometer's mx,my,mz). progress(done_bytes, total_bytes) is called per block.
     """
 
     def __init__(self, path: PathLike, columns: Sequence[str], *, exact: bool = True,
                  optional: Sequence[str] = (), int_columns: Sequence[str] = (), time_column: Optional[str] = "t",
                  allow_time_resets: Optional[str] = None, strict_time: bool = True, parse_data: bool = True,
-                 progress: Optional[Callable[[int, int], None]] = None) -> None:
+                 progress: Optional[Callable[[int, int], None]] = None, empty_nan: Sequence[str] = ()) -> None:
         self.path = path
+        self.empty_nan = set(empty_nan)
         self.name = os.fspath(path)
         self.want = tuple(columns)
         self.exact = exact
@@ -463,6 +466,9 @@ class TableReader:
             row: List[float] = []
             for c, i in zip(self.columns, self._index):
                 p = parts[i].strip()
+                if not p and c in self.empty_nan:
+                    row.append(math.nan)
+                    continue
                 try:
                     row.append(parse_int(p) if c in self.int_columns else parse_float(p))
                 except ValueError:

@@ -11,8 +11,14 @@ Two choices of the offset:
   (bench/data/broad/README.md): psi_i = 2 atan2(e_z, e_w) per scored sample, psi_bar = atan2(sum sin psi_i,
   sum cos psi_i), the total angle of q_z(-psi_bar) (x) e ("total, mean heading removed"); RMS over the samples with
   movement = 1 and a finite truth.
-unaligned_rms_deg / unaligned_max_deg: the total angle without any heading alignment; final_deg: the total angle
-error of the last sample, unaligned; final_aligned_deg: heading-aligned. q and -q are the same rotation everywhere.
+unaligned_rms_deg / unaligned_max_deg: the total angle without any heading alignment, 2 acos|e_w|; final_deg: the
+total angle error of the last sample, unaligned; final_aligned_deg: heading-aligned. q and -q are the same rotation
+everywhere.
+- heading: the rotation of e about earth z (its twist about z), 2 atan2(|e_z|, |e_w|), unaligned.
+A 9-axis estimate (a magnetometer fixes heading) is scored as the BROAD dataset scores one (bench/data/broad,
+/work/shared/data/broad-dev/README.md): no heading alignment of any kind: the unaligned total is the figure,
+heading and inclination beside it (nine_axis(): an estimate whose comments say heading=magnetometer, as
+`imuq replay` writes them with a magnetometer).
 
 Everything is computed block by block (ErrorStats): the per-sample error is kept as three float64 numbers
 (h = |(e_x, e_y)|, e_w, e_z), in memory up to SPILL_SAMPLES and in an unnamed temporary file
@@ -100,6 +106,10 @@ class ErrorStats:
         self._incl_sq_scored = 0.0
         self._raw_sq = 0.0
         self._raw_max = 0.0
+        self._raw_sq_scored = 0.0
+        self._head_sq = 0.0
+        self._head_max = 0.0
+        self._head_sq_scored = 0.0
         self._s2a = 0.0   # sum r^2 sin 2 alpha = 2 w z   (the chordal optimum)
         self._c2a = 0.0   # sum r^2 cos 2 alpha = w^2 - z^2
         self._sin_psi = 0.0  # sum sin psi_i, cos psi_i over the scored samples (the dataset's circular mean)
@@ -136,6 +146,11 @@ class ErrorStats:
         raw = _aligned_angles(h, w, z, 0.0)
         self._raw_sq += float(np.sum(raw * raw))
         self._raw_max = max(self._raw_max, float(np.max(raw)))
+        self._raw_sq_scored += float(np.sum((raw * raw)[sc]))
+        head = 2.0 * np.arctan2(np.abs(z), np.abs(w))
+        self._head_sq += float(np.sum(head * head))
+        self._head_max = max(self._head_max, float(np.max(head)))
+        self._head_sq_scored += float(np.sum((head * head)[sc]))
         psi = 2.0 * np.arctan2(z[sc], w[sc])
         self._sin_psi += float(np.sum(np.sin(psi)))
         self._cos_psi += float(np.sum(np.cos(psi)))
@@ -277,6 +292,8 @@ class ErrorStats:
             "total_max_deg": deg(m),
             "unaligned_rms_deg": deg(math.sqrt(self._raw_sq / self.n)),
             "unaligned_max_deg": deg(self._raw_max),
+            "heading_rms_deg": deg(math.sqrt(self._head_sq / self.n)),
+            "heading_max_deg": deg(self._head_max),
             "final_deg": deg(float(_aligned_angles(*last, 0.0)[0])),
             "final_aligned_deg": deg(float(_aligned_angles(*last, psi)[0])),
             "heading_offset_deg": deg(psi),
@@ -286,7 +303,8 @@ class ErrorStats:
     def broad(self) -> Dict[str, float]:
         """The BROAD dataset's metrics in degrees over the scored samples: inclination_rms_deg, total_rms_deg
         (after removing the circular-mean heading offset), heading_offset_deg (-psi_bar: the yaw applied to the
-        estimate), samples (scored)."""
+        estimate), samples (scored); for a 9-axis estimate, unaligned_total_rms_deg (2 acos|e_w|, no alignment)
+        and heading_rms_deg (the rotation of e about earth z) over the same samples."""
         if self.n_scored == 0:
             raise ValueError("no scored samples to evaluate")
         psi_bar = math.atan2(self._sin_psi, self._cos_psi)
@@ -295,6 +313,8 @@ class ErrorStats:
             "inclination_rms_deg": math.degrees(math.sqrt(self._incl_sq_scored / self.n_scored)),
             "total_rms_deg": math.degrees(math.sqrt(s / n)),
             "heading_offset_deg": math.degrees(-psi_bar),
+            "unaligned_total_rms_deg": math.degrees(math.sqrt(self._raw_sq_scored / self.n_scored)),
+            "heading_rms_deg": math.degrees(math.sqrt(self._head_sq_scored / self.n_scored)),
             "samples": float(self.n_scored),
         }
 
@@ -328,9 +348,21 @@ def evaluate(est_q: ArrayLike, truth_q: ArrayLike) -> Dict[str, float]:
     return s.result()
 
 
-def error_summary(m: Dict[str, float]) -> str:
+NINE_AXIS_COMMENT = "heading=magnetometer"
+
+
+def nine_axis(comments: List[str]) -> bool:
+    """True for an estimate whose comment lines say its heading comes from a magnetometer (NINE_AXIS_COMMENT,
+    written by `imuq replay` with a magnetometer): it is scored without heading alignment."""
+    return any(NINE_AXIS_COMMENT in c.split() for c in comments)
+
+
+def error_summary(m: Dict[str, float], nine: bool = False) -> str:
     """One line naming each figure of evaluate()'s result: what `imuq plot` titles its error panel with and what
-    make demo prints (the same numbers from the same code)."""
+    make demo prints (the same numbers from the same code). nine: a 9-axis estimate (no heading alignment)."""
+    if nine:
+        return (f"9-axis: total RMS {m['unaligned_rms_deg']:.3f} deg (no heading alignment), heading RMS "
+                f"{m['heading_rms_deg']:.3f} deg, inclination RMS {m['inclination_rms_deg']:.3f} deg")
     return (f"inclination RMS {m['inclination_rms_deg']:.3f} deg, heading-aligned total RMS "
             f"{m['total_rms_deg']:.3f} deg (offset {m['heading_offset_deg']:.1f} deg), unaligned total RMS "
             f"{m['unaligned_rms_deg']:.3f} deg")

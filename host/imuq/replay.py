@@ -6,6 +6,10 @@ previous sample. The Q16 path takes the SI samples at full precision (rate25 = r
 nearest: the library's sensor-agnostic entry); with quantize, they are first rounded to the counts an MPU-6050 at
 the given full-scale ranges would have reported (saturating at -32768..32767) and run through the raw-counts path
 as the firmware does. The float path takes the SI values as they are.
+
+With a magnetometer (mx,my,mz uT columns in the IMU CSV, or a separate t,mx,my,mz file matched causally:
+imuq.magnetometer) the estimate is the 9-axis one: the 6-axis filter and the heading module of the C library
+(imuq._native.heading.Filter9), each magnetometer sample at the first IMU sample at or after its time.
 """
 from __future__ import annotations
 
@@ -20,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import convention, csvio
+from . import magnetometer as magin
 from ._native import ahrs as native
 
 PathLike = Union[str, Path]
@@ -129,20 +134,73 @@ class EstimateStream:
         return self.integrator.run(r25, dt)
 
 
+class EstimateStream9:
+    """The 9-axis estimate block by block (imuq._native.heading.Filter9: the 6-axis filter, then the heading
+    module on the same instant): run(t_us, gyro, accel, mag_ut, mag_ok) as EstimateStream.run, plus the
+    heading flags of the last block (hflags)."""
+
+    def __init__(self, arith: str = "q16", gyro_range_dps: int = 2000, accel_range_g: int = 16) -> None:
+        from ._native import heading
+        if arith not in ("q16", "f32"):
+            raise ValueError(f"arith must be q16 or f32, not {arith!r}")
+        self.arith = arith
+        self.filter = heading.Filter9(arith=arith, gyro_range_dps=gyro_range_dps, accel_range_g=accel_range_g)
+        self.last_t_us: Optional[int] = None
+        self.hflags = np.zeros(0, np.uint32)
+
+    def run(self, t_us: np.ndarray, gyro: np.ndarray, accel: np.ndarray, mag_ut: np.ndarray,
+            mag_ok: np.ndarray) -> np.ndarray:
+        t_us = np.asarray(t_us, np.int64)
+        if len(t_us) == 0:
+            return np.zeros((0, 4), np.int32 if self.arith == "q16" else np.float32)
+        prev = t_us[0] if self.last_t_us is None else self.last_t_us
+        dt = np.diff(t_us, prepend=prev)
+        if np.any(dt < 0):
+            i = int(np.argmax(dt < 0))
+            raise ReplayError(f"sample {i + 1}: time goes backwards")
+        self.last_t_us = int(t_us[-1])
+        dt = np.minimum(dt, 0xFFFFFFFF).astype(np.uint32)
+        q, _, hflags = self.filter.run_si(gyro, accel, dt, np.asarray(mag_ut, np.float64).reshape(-1, 3),
+                                          np.asarray(mag_ok, bool).reshape(-1))
+        self.hflags = np.asarray(hflags)
+        return q
+
+
 def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "ahrs", gyro_range_dps: int = 2000,
                 accel_range_g: int = 16, progress: Optional[Callable[[int, int], None]] = None,
-                frame: str = "enu", quantize: bool = False) -> int:
+                frame: str = "enu", quantize: bool = False, mag: Optional[PathLike] = None,
+                mag_counts: Optional[magin.MagCounts] = None, use_mag: bool = True) -> int:
     """imu.csv (or .csv.gz) -> est.csv (quaternions in the frame convention `frame`, imuq.convention), in blocks
     (memory does not grow with the file); returns the number of rows. Raises ReplayError (no output written) on
     bad input: the message names the line. An 'imuq log --raw' file gives its SI columns, with a fresh filter after
-    each device reset."""
+    each device reset. A magnetometer -- mx,my,mz columns of the IMU CSV (header t,gx,gy,gz,ax,ay,az,mx,my,mz; an
+    empty field: no sample on that row) or the file `mag` (t,mx,my,mz) -- gives the 9-axis estimate (mode ahrs, not
+    quantize; use_mag=False ignores the columns); what became of its samples is added to mag_counts."""
     raw_log = is_raw_log(src)
-    reader = csvio.TableReader(src, csvio.IMU_COLUMNS, exact=not raw_log, progress=progress,
-                               allow_time_resets=_RESET if raw_log else None)
+    try:
+        has_cols = not raw_log and magin.header_has_mag(csvio.leading_lines(src, max_lines=10000)[1])
+    except csvio.CsvFormatError as exc:
+        raise ReplayError(str(exc)) from None
+    nine = use_mag and (has_cols or mag is not None)
+    if nine and mode != "ahrs":
+        raise ReplayError("a magnetometer needs --mode ahrs (the gyro integrator has no heading correction)")
+    if nine and quantize and arith == "q16":
+        raise ReplayError("--quantize with a magnetometer is not supported: the 9-axis replay takes the SI samples")
+    if has_cols and mag is not None:
+        raise ReplayError(f"{src} has mx,my,mz columns and a magnetometer file is given too: use one")
+    counts = mag_counts if mag_counts is not None else magin.MagCounts()
+    cols = csvio.IMU_COLUMNS + (magin.MAG_COLUMNS if has_cols else ())
+    reader = csvio.TableReader(src, cols, exact=not raw_log, progress=progress,
+                               allow_time_resets=_RESET if raw_log else None,
+                               empty_nan=magin.MAG_COLUMNS if has_cols else ())
     comments = [f"imuq replay: arith={arith} mode={mode} gyro_range={gyro_range_dps}dps "
-                f"accel_range={accel_range_g}g" + (" quantized" if quantize and arith == "q16" else ""),
+                f"accel_range={accel_range_g}g" + (" quantized" if quantize and arith == "q16" else "")
+                + (f" {_nine_comment(src, mag)}" if nine else ""),
                 convention.comment(frame)]
-    est = EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
+    est: Union[EstimateStream, EstimateStream9]
+    est = EstimateStream9(arith, gyro_range_dps, accel_range_g) if nine else \
+        EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
+    matcher = magin.MagMatcher(magin.file_blocks(mag), counts) if (nine and mag is not None) else None
     n = 0
     try:
         with csvio.CsvWriter(dst, csvio.QUAT_COLUMNS, comments, kind="q16" if arith == "q16" else "float") as out, \
@@ -150,7 +208,8 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
             for item in items:
                 if isinstance(item, csvio.Comment):
                     if raw_log and item.text.startswith(_RESET):
-                        est = EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
+                        est = EstimateStream9(arith, gyro_range_dps, accel_range_g) if nine else \
+                            EstimateStream(arith, mode, gyro_range_dps, accel_range_g, quantize)
                         out.out.write(f"# {item.text}\n")
                     continue
                 c = item.cols
@@ -161,14 +220,33 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                     raise ReplayError(f"{src}:{item.lineno + int(np.argmax(bad))}: non-finite value")
                 t_us = np.rint(c["t"] * 1e6).astype(np.int64)
                 _check_us(src, item.lineno, t_us, est.last_t_us)
-                q = est.run(t_us, gyro, accel)
+                if isinstance(est, EstimateStream9):
+                    if matcher is not None:
+                        m, ok = matcher.match(t_us)
+                    else:
+                        m, ok = magin.in_row(np.column_stack([c[k] for k in magin.MAG_COLUMNS]), counts)
+                    q = est.run(t_us, gyro, accel, m, ok)
+                else:
+                    q = est.run(t_us, gyro, accel)
                 write_estimates(out, t_us, q, arith, frame)
                 n += len(t_us)
             if n == 0:
                 raise ReplayError(f"{src}: no samples")
+            if matcher is not None:
+                matcher.finish()
+            if nine:
+                out.out.write(csvio.comment_lines([f"magnetometer: {counts.describe()}"]))
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
     return n
+
+
+def _nine_comment(src: PathLike, mag: Optional[PathLike]) -> str:
+    """The estimate's mark of a 9-axis estimate (imuq.eval.nine_axis reads it) and where its magnetometer came
+    from."""
+    from .eval import NINE_AXIS_COMMENT
+    where = f"mag={Path(mag).name}" if mag is not None else "mag=columns"
+    return f"{NINE_AXIS_COMMENT} {where}"
 
 
 def write_estimates(out: csvio.CsvWriter, t_us: np.ndarray, q: np.ndarray, arith: str, frame: str) -> None:

@@ -22,12 +22,18 @@ def register(sub: Any) -> None:
                                    "truth, the total after removing the circular-mean heading offset. A PX4 ULog "
                                    "(.ulg) as the truth compares with the autopilot's own estimate, its "
                                    "vehicle_attitude (interpolated at the estimate's times; not across a gap of "
-                                   "the log), and adds the heading difference after removing its circular mean.")
+                                   "the log), and adds the heading difference after removing its circular mean. A 9-axis estimate "
+                                   "(its comments say heading=magnetometer, as imuq replay writes them with a "
+                                   "magnetometer; or --nine-axis) is scored with no heading alignment: total = "
+                                   "2 acos|e_w| of e = q_est q_true^-1, heading (the rotation of e about earth z) "
+                                   "and inclination beside it.")
     p.add_argument("estimate", type=Path, help="estimated orientation CSV (t,qw,qx,qy,qz)")
     p.add_argument("truth", type=Path, help="truth CSV (t,qw,qx,qy,qz[,movement]) or a PX4 ULog (.ulg)")
     p.add_argument("--skip", type=number("--skip", lo=0.0), default=0.0, metavar="S",
                    help="ignore samples before this time in seconds (e.g. filter convergence)")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.add_argument("--nine-axis", action="store_true",
+                   help="score as a 9-axis estimate (no heading alignment) whatever its comments say")
     p.set_defaults(func=run)
 
 
@@ -40,8 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from .. import ulog
     if ulog.is_ulog(args.truth):
         return _run_ulog(args)
+    from ..eval import nine_axis
     try:
-        fe, ft = (convention.frame_of(csvio.leading_comments(p)) for p in (args.estimate, args.truth))
+        ce = csvio.leading_comments(args.estimate)
+        args.nine = args.nine_axis or nine_axis(ce)
+        fe, ft = convention.frame_of(ce), convention.frame_of(csvio.leading_comments(args.truth))
         if fe != ft:
             raise CliError(f"{args.estimate} is in frame {fe} and {args.truth} in frame {ft}: "
                            f"write both with the same --frame")
@@ -59,6 +68,11 @@ def _run_ulog(args: argparse.Namespace) -> int:
 
     from .. import csvio, progress, ulog
     from ..eval import evaluate_files
+    from ..eval import nine_axis
+    try:
+        args.nine = args.nine_axis or nine_axis(csvio.leading_comments(args.estimate))
+    except (csvio.CsvFormatError, ValueError) as exc:
+        raise CliError(str(exc)) from None
     with tempfile.TemporaryDirectory(prefix="imuq-eval-") as tmp:
         ref_csv = Path(tmp) / "reference.csv"
         try:
@@ -82,6 +96,7 @@ def _report(args: argparse.Namespace, r: Any, heading: Any = None) -> int:
         out = dict(m)
         out["unmatched_estimate_samples"] = float(r.unmatched)
         out["truth_not_finite_samples"] = float(r.truth_not_finite)
+        out["nine_axis"] = 1.0 if args.nine else 0.0
         if b is not None:
             out.update({f"broad_{k}": v for k, v in b.items()})
         if heading is not None:
@@ -95,6 +110,21 @@ def _report(args: argparse.Namespace, r: Any, heading: Any = None) -> int:
         extra.append(f"{r.truth_not_finite} with a nan truth, not scored" if heading is None else
                      f"{r.truth_not_finite} outside the reference's samples or in a gap of it, not scored")
     print(f"samples            {int(m['samples'])}" + (f" ({'; '.join(extra)})" if extra else ""))
+    if args.nine:
+        print("9-axis estimate    scored with no heading alignment (e = q_est q_true^-1)")
+        print(f"total RMS          {m['unaligned_rms_deg']:.4f} deg  (2 acos|e_w|)")
+        print(f"total max          {m['unaligned_max_deg']:.4f} deg")
+        print(f"heading RMS        {m['heading_rms_deg']:.4f} deg  (rotation of e about earth z)")
+        print(f"heading max        {m['heading_max_deg']:.4f} deg")
+        print(f"inclination RMS    {m['inclination_rms_deg']:.4f} deg")
+        print(f"inclination max    {m['inclination_max_deg']:.4f} deg")
+        print(f"final              {m['final_deg']:.4f} deg")
+        if b is not None:
+            print(f"dataset metrics    over {int(b['samples'])} scored samples (movement = 1, finite truth):")
+            print(f"  total RMS        {b['unaligned_total_rms_deg']:.4f} deg  (no heading alignment)")
+            print(f"  heading RMS      {b['heading_rms_deg']:.4f} deg")
+            print(f"  inclination RMS  {b['inclination_rms_deg']:.4f} deg")
+        return 0
     print(f"inclination RMS    {m['inclination_rms_deg']:.4f} deg")
     print(f"inclination max    {m['inclination_max_deg']:.4f} deg")
     print(f"total RMS          {m['total_rms_deg']:.4f} deg  (heading-aligned: RMS-optimal offset "

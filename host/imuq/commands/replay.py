@@ -24,7 +24,12 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                     "renamed into place when complete. A PX4 flight log (ULog, .ulg) gives its IMU (sensor_combined, "
                     "or sensor_gyro + sensor_accel) turned from PX4's FRD to FLU, at the log's own times; a ROS 2 "
                     "bag (MCAP) gives its sensor_msgs/msg/Imu messages (--topic, or the only Imu topic) at their "
-                    "header stamps (both need the robotics extra).")
+                    "header stamps (both need the robotics extra). With a magnetometer -- mx,my,mz columns (uT, body "
+                    "axes; an empty field: no sample on that row) after az in the IMU CSV, or --mag FILE "
+                    "(t,mx,my,mz at its own rate: each sample used at the first IMU sample at or after its time) "
+                    "-- the estimate is 9-axis (the heading module of the C library fixes heading; the output's "
+                    "comments say heading=magnetometer, which imuq eval reads); unusable magnetometer values "
+                    "(nan, empty, zero) are counted and reported, not fatal.")
     p.add_argument("input", type=Path, help="IMU CSV (or .csv.gz), PX4 ULog (.ulg) or ROS 2 MCAP (.mcap)")
     p.add_argument("-o", "--output", required=True, type=Path, help="orientation CSV to write")
     p.add_argument("--arith", choices=("q16", "f32"), default="q16", help="arithmetic (default q16)")
@@ -36,6 +41,10 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                    help="accelerometer full scale in g (default 16)")
     p.add_argument("--quantize", action="store_true",
                    help="q16: round the samples to the sensor counts of the ranges first (saturating)")
+    p.add_argument("--mag", type=Path, default=None, metavar="FILE",
+                   help="magnetometer CSV t,mx,my,mz (uT, body axes) to fuse (9-axis)")
+    p.add_argument("--no-mag", action="store_true",
+                   help="ignore the IMU CSV's mx,my,mz columns (6-axis estimate)")
     p.add_argument("--topic", default=None,
                    help="MCAP: the sensor_msgs/msg/Imu topic to replay (default: the only one)")
     add_force(p)
@@ -46,26 +55,37 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
 def run(args: argparse.Namespace) -> int:
     from .. import progress
     from ..replay import ReplayError, is_raw_log, replay_file, replay_raw_log
-    check_outputs([args.output], [args.input], args.force)
+    from ..magnetometer import MagCounts
+    check_outputs([args.output], [args.input, args.mag], args.force)
+    if args.mag is not None and args.no_mag:
+        raise CliError("--mag and --no-mag contradict each other")
+    if args.mag is not None and args.mag.is_dir():
+        raise CliError(f"{args.mag} is a directory, not a magnetometer CSV")
     if args.input.is_dir():
         raise CliError(f"{args.input} is a directory, not an IMU CSV")
     from .. import mcapio, ulog
     if ulog.is_ulog(args.input) or mcapio.is_mcap(args.input):
+        if args.mag is not None:
+            raise CliError("--mag goes with an IMU CSV, not a ULog or MCAP")
         return _run_robotics(args)
+    counts = MagCounts()
     try:
         with progress.bar(f"replay {args.input.name}") as update:
-            if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs":
+            if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs" and args.mag is None:
                 n, boots, notes = replay_raw_log(args.input, args.output, progress=update,
                                                      frame=args.frame)
             else:
                 n, boots, notes = replay_file(args.input, args.output, args.arith, args.mode, args.gyro_range,
                                               args.accel_range, progress=update, frame=args.frame,
-                                              quantize=args.quantize), 0, None
+                                              quantize=args.quantize, mag=args.mag, mag_counts=counts,
+                                              use_mag=not args.no_mag), 0, None
     except ReplayError as exc:
         raise CliError(str(exc)) from None
     except OutputError as exc:
         raise write_error(exc) from None
     if notes is None:
+        if counts.total:
+            print(f"imuq replay: 9-axis: {counts.describe()}", file=sys.stderr)
         print(f"imuq replay: {n} samples -> {args.output}")
         return 0
     for note in notes:
