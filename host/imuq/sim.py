@@ -1,5 +1,14 @@
 """Simulated MPU-6050-like IMU: deterministic motion profiles with exact truth, and a sensor model.
 
+Every profile is a trajectory: an attitude q(t) and a position p(t) in closed form, whose derivatives give what
+the sensors read (the body rate from q, the specific force from p'' = a_lin); position and velocity stay bounded
+(a drone that accelerates also brakes and holds station: Burst is a displacement with zero velocity at both ends,
+the hover sines are position oscillations, Motion.position / Motion.velocity give them). The drone profile adds
+motor vibration: lines of translational and angular vibration at the motors' frequencies and their harmonics,
+evaluated at the sample times (so a sample rate below twice a line's frequency aliases it, as a real IMU without
+an anti-alias filter does). A magnetic field (MagField: strength, inclination, declination, disturbance events in
+the earth frame) gives the magnetometer, in uT in body axes.
+
 Truth is closed form. Every profile's attitude is a product of rotations about fixed axes,
 q(t) = exp(th_1(t) a_1/2) * ... * exp(th_n(t) a_n/2), with analytic angle functions th_i(t) (constants, ramps,
 sines, smooth steps); so q(t) is exact to float64 rounding, and the analytic body rate is
@@ -16,8 +25,9 @@ white noise from the datasheet densities over the Nyquist band, rounding to 16-b
 range (the datasheet sensitivities, as lib/include/imuq/sensor.h) and saturation at -32768..32767; the reported SI values are counts * LSB.
 noise=False: the ideal values unquantised (raw counts are still given, rounded and saturated).
 
-Determinism: numpy Generator streams spawned from the seed, one for the motion schedule (drone manoeuvres) and one
-for the sensor, so noise=False and noise=True runs with the same seed share the same motion.
+Determinism: numpy Generator streams spawned from the seed, one for the motion schedule (drone manoeuvres), one
+for the sensor, one for the magnetometer's noise and one for the magnetic disturbance schedule, so noise=False and
+noise=True runs with the same seed share the same motion and field.
 """
 from __future__ import annotations
 
@@ -182,15 +192,24 @@ class Signal:
 
 @dataclass
 class Burst:
-    """Earth-frame linear acceleration vector * sin^2(pi u) over [t0, t0 + dur]."""
+    """A move of the position by disp (earth frame, m) over [t0, t0 + dur] that starts and ends at rest:
+    p = disp s(u), s(u) = u - sin(2 pi u) / (2 pi) (Steps' smooth step), so the acceleration
+    disp 2 pi / dur^2 sin(2 pi u) accelerates over the first half and brakes over the second (peak
+    2 pi |disp| / dur^2); the velocity is zero at both ends."""
     t0: float
     dur: float
-    vec: Tuple[float, float, float]
+    disp: Tuple[float, float, float]
+
+    @staticmethod
+    def with_peak(t0: float, dur: float, peak_vec: Sequence[float]) -> "Burst":
+        """The move whose acceleration peaks at peak_vec (m/s^2)."""
+        return Burst(t0, dur, tuple(float(v) * dur * dur / (2 * math.pi) for v in peak_vec))  # type: ignore
 
 
 @dataclass
 class SineAccel:
-    """Earth-frame linear acceleration amp * sin(2 pi f t + phase) along vec."""
+    """Earth-frame linear acceleration amp * sin(2 pi f t + phase) along vec: the position oscillation
+    -vec / (2 pi f)^2 sin(2 pi f t + phase) (bounded, zero mean velocity)."""
     vec: Tuple[float, float, float]
     freq_hz: float
     phase: float = 0.0
@@ -198,10 +217,13 @@ class SineAccel:
 
 @dataclass
 class Motion:
-    """Attitude q(t) = prod_i exp(signal_i(t) axis_i / 2) and earth-frame linear acceleration a_lin(t)."""
+    """Attitude q(t) = prod_i exp(signal_i(t) axis_i / 2) and position p(t) (earth frame, m, relative to the
+    start's mean): bursts (moves that brake to rest), the hover sines and the motor vibration (both position
+    oscillations); the linear acceleration a_lin = p''."""
     factors: List[Tuple[F64, Signal]]
     bursts: List[Burst] = field(default_factory=list)
     accel_sines: List[SineAccel] = field(default_factory=list)
+    vibration: List[SineAccel] = field(default_factory=list)
 
     def quat(self, t: F64) -> F64:
         t = np.asarray(t, dtype=np.float64)
@@ -222,18 +244,41 @@ class Motion:
             suffix = rot.mul(rot.from_axis_angle(axis, sig.value(t)), suffix)
         return w
 
-    def lin_acc(self, t: F64) -> F64:
-        """Earth-frame linear acceleration (m/s^2)."""
+    def _translation(self, t: F64, order: int) -> F64:
+        """The order-th time derivative of the position (0: m, 1: m/s, 2: m/s^2), earth frame; t sorted."""
         t = np.asarray(t, dtype=np.float64)
-        a = np.zeros(t.shape + (3,))
-        for s in self.accel_sines:
-            a += np.sin(2 * math.pi * s.freq_hz * t + s.phase)[..., None] * np.asarray(s.vec)
+        out = np.zeros(t.shape + (3,))
+        for s in self.accel_sines + self.vibration:
+            w = 2 * math.pi * s.freq_hz
+            ph = w * t + s.phase
+            f = (-np.sin(ph) / (w * w), -np.cos(ph) / w, np.sin(ph))[order]
+            out += f[..., None] * np.asarray(s.vec)
         for b in self.bursts:
+            d = np.asarray(b.disp)
             i0 = int(np.searchsorted(t, b.t0, side="right"))
             i1 = int(np.searchsorted(t, b.t0 + b.dur, side="left"))
             u = (t[i0:i1] - b.t0) / b.dur
-            a[i0:i1] += (np.sin(math.pi * u) ** 2)[:, None] * np.asarray(b.vec)
-        return a
+            tw = 2 * math.pi
+            if order == 0:
+                out[i0:i1] += (u - np.sin(tw * u) / tw)[:, None] * d
+                out[i1:] += d  # held at the new station after the move
+            elif order == 1:
+                out[i0:i1] += ((1.0 - np.cos(tw * u)) / b.dur)[:, None] * d
+            else:
+                out[i0:i1] += (tw / (b.dur * b.dur) * np.sin(tw * u))[:, None] * d
+        return out
+
+    def position(self, t: F64) -> F64:
+        """Earth-frame position (m), t sorted ascending."""
+        return self._translation(t, 0)
+
+    def velocity(self, t: F64) -> F64:
+        """Earth-frame velocity (m/s), t sorted ascending."""
+        return self._translation(t, 1)
+
+    def lin_acc(self, t: F64) -> F64:
+        """Earth-frame linear acceleration (m/s^2): the second derivative of the position; t sorted."""
+        return self._translation(t, 2)
 
     def specific_force(self, t: F64, q: Optional[F64] = None) -> F64:
         """What an ideal accelerometer reads: R(q)^T (a_lin + g z), body frame, m/s^2."""
@@ -301,11 +346,16 @@ def _coning(duration: float, rng: np.random.Generator, half_angle_deg: float, fr
                            (Z, Signal([Ramp(-w)]))])
 
 
-def _drone(duration: float, rng: np.random.Generator, max_rate_dps: float, burst_g: float) -> Motion:
+def _drone(duration: float, rng: np.random.Generator, max_rate_dps: float, burst_g: float, vibration_g: float,
+           motor_hz: float) -> Motion:
     """Hover wobble plus a seeded schedule of flips (roll/pitch 360 deg), yaw spins and snap tilts, peak body rate
-    up to about max_rate_dps, and linear-acceleration bursts (punch-outs, braking) up to burst_g."""
-    # independent streams for manoeuvres, bursts and phases: a longer run extends a shorter one unchanged
+    up to about max_rate_dps; linear-acceleration bursts up to burst_g, each a dash that brakes to rest, held
+    there, then a dash back to the station (position and velocity stay bounded); motor vibration of vibration_g RMS
+    (translation) at four motors near motor_hz and their second harmonics, with 0.001 deg of angular vibration per
+    line."""
+    # independent streams for manoeuvres, bursts, phases and vibration: a longer run extends a shorter one unchanged
     rng_m, rng_b, rng_p = (np.random.default_rng(int(s)) for s in rng.integers(0, 2**63, size=3))
+    rng_v = np.random.default_rng(int(rng.integers(0, 2**63)))
     yaw = Steps()
     pitch = Steps()
     roll = Steps()
@@ -333,20 +383,44 @@ def _drone(duration: float, rng: np.random.Generator, max_rate_dps: float, burst
         t += dur + rng_m.uniform(1.0, 2.5)
     bursts = []
     t = 0.7
+    peak_max = burst_g * G
     while t < duration:
-        d = rng_b.uniform(0.1, 0.5)
-        mag = rng_b.uniform(0.3, 1.0) * burst_g * G
+        d = rng_b.uniform(0.2, 0.6)
+        mag = rng_b.uniform(0.3, 1.0) * peak_max
         direction = rng_b.normal(size=3) * np.array([0.6, 0.6, 1.0])
         direction /= np.linalg.norm(direction)
-        bursts.append(Burst(t, d, tuple(mag * direction)))
-        t += d + rng_b.uniform(1.0, 3.0)
+        out = Burst.with_peak(t, d, mag * direction)
+        hold = rng_b.uniform(0.3, 2.0)
+        # the way back: a similar dash, never above burst_g
+        d_back = rng_b.uniform(0.8, 1.25) * d
+        d_back = max(d_back, math.sqrt(2 * math.pi * float(np.linalg.norm(out.disp)) / peak_max)
+                     if peak_max > 0 else d_back)
+        back = Burst(t + d + hold, d_back, tuple(-v for v in out.disp))  # type: ignore[arg-type]
+        bursts += [out, back]
+        t += d + hold + d_back + rng_b.uniform(1.0, 3.0)
     ph = rng_p.uniform(0, 2 * math.pi, size=6)
+    # motor vibration: 4 motors spread +-6 % about motor_hz, each with its second harmonic at half the amplitude;
+    # the lines' amplitudes give vibration_g RMS in all (sum of A^2 / 2 over the lines)
+    freqs = np.concatenate([motor_hz * np.array([0.94, 0.98, 1.02, 1.06]),
+                            2 * motor_hz * np.array([0.94, 0.98, 1.02, 1.06])])
+    rel = np.concatenate([np.ones(4), np.full(4, 0.5)])
+    amp = rel * vibration_g * G * math.sqrt(2.0 / float(np.sum(rel * rel)))
+    vib = []
+    vib_rot: List[List[Term]] = [[], [], []]
+    for f, a in zip(freqs, amp):
+        direction = rng_v.normal(size=3) * np.array([0.5, 0.5, 1.0])
+        direction /= np.linalg.norm(direction)
+        vib.append(SineAccel(tuple(a * direction), float(f), float(rng_v.uniform(0, 2 * math.pi))))
+        for axis in range(3):
+            vib_rot[axis].append(Sine(0.001 * DEG * (1.0 if vibration_g > 0 else 0.0), float(f),
+                                      float(rng_v.uniform(0, 2 * math.pi))))
     return Motion(
-        factors=_zyx(Signal([Sine(15 * DEG, 0.11, ph[0]), yaw]),
-                     Signal([Sine(10 * DEG, 0.37, ph[1]), Sine(3 * DEG, 1.3, ph[2]), pitch]),
-                     Signal([Sine(12 * DEG, 0.29, ph[3]), Sine(3 * DEG, 1.7, ph[4]), roll])),
+        factors=_zyx(Signal([Sine(15 * DEG, 0.11, ph[0]), yaw] + vib_rot[2]),
+                     Signal([Sine(10 * DEG, 0.37, ph[1]), Sine(3 * DEG, 1.3, ph[2]), pitch] + vib_rot[1]),
+                     Signal([Sine(12 * DEG, 0.29, ph[3]), Sine(3 * DEG, 1.7, ph[4]), roll] + vib_rot[0])),
         bursts=bursts,
-        accel_sines=[SineAccel((0.3, 0.0, 0.0), 0.23, ph[5]), SineAccel((0.0, 0.3, 0.1), 0.31, ph[0])])
+        accel_sines=[SineAccel((0.3, 0.0, 0.0), 0.23, ph[5]), SineAccel((0.0, 0.3, 0.1), 0.31, ph[0])],
+        vibration=vib)
 
 
 PROFILES: Dict[str, Profile] = {p.name: p for p in [
@@ -354,8 +428,9 @@ PROFILES: Dict[str, Profile] = {p.name: p for p in [
             {"roll_deg": 4.0, "pitch_deg": -3.0, "tremor_deg": 0.02}),
     Profile("slow", "slow rotation: yaw ramp plus +-30 deg roll/pitch swings (< 25 deg/s)", _slow,
             {"yaw_dps": 10.0}),
-    Profile("drone", "aggressive drone flight: flips and spins up to ~1000 deg/s, linear-acceleration bursts",
-            _drone, {"max_rate_dps": 1000.0, "burst_g": 1.5}),
+    Profile("drone", "aggressive drone flight: flips and spins up to ~1000 deg/s, dashes up to 1.5 g that brake "
+                     "and hold station, motor vibration (0.1 g RMS near 170 Hz and harmonics)",
+            _drone, {"max_rate_dps": 1000.0, "burst_g": 1.5, "vibration_g": 0.1, "motor_hz": 170.0}),
     Profile("coning", "coning: body z sweeps a cone about earth z", _coning,
             {"half_angle_deg": 5.0, "freq_hz": 10.0}),
     Profile("drift", "long slow run for drift: ~0.5 deg/s yaw, slow small tilts", _drift, {"yaw_dps": 0.5}),
@@ -380,6 +455,81 @@ def make_motion(profile: str, duration_s: float, seed: int = 0, **params: Any) -
 
 
 # ----------------------------------------------------------------------------------------------------------------
+# Magnetic field
+
+@dataclass
+class MagEvent:
+    """A disturbance of the field: earth-frame vector vec (uT) * sin^2(pi u) over [t0, t0 + dur] (a steel
+    structure, a car, a magnet passed by: the field's strength and dip change, then come back)."""
+    t0: float
+    dur: float
+    vec: Tuple[float, float, float]
+
+
+@dataclass
+class MagField:
+    """The Earth's field in ENU (uT): strength field_ut, inclination (dip, positive: the field points down, as in
+    the northern hemisphere), declination (magnetic north east of true north, which is the truth's y axis: with a
+    declination a 9-axis estimate's heading is off the truth by it unless corrected), plus disturbance events."""
+    field_ut: float = 50.0
+    inclination_deg: float = 60.0
+    declination_deg: float = 0.0
+    events: List[MagEvent] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.field_ut) and 0 < self.field_ut < 1000):
+            raise ValueError(f"field strength must be in (0, 1000) uT, got {self.field_ut}")
+        if not (math.isfinite(self.inclination_deg) and -90 <= self.inclination_deg <= 90):
+            raise ValueError(f"inclination must be within -90..90 deg, got {self.inclination_deg}")
+        if not (math.isfinite(self.declination_deg) and -180 <= self.declination_deg <= 180):
+            raise ValueError(f"declination must be within -180..180 deg, got {self.declination_deg}")
+
+    def reference(self) -> F64:
+        """The undisturbed field (3,) ENU uT."""
+        i, d = self.inclination_deg * DEG, self.declination_deg * DEG
+        h = self.field_ut * math.cos(i)
+        return np.array([h * math.sin(d), h * math.cos(d), -self.field_ut * math.sin(i)])
+
+    def earth(self, t: F64) -> F64:
+        """The field (n, 3) ENU uT at the sorted times t."""
+        t = np.asarray(t, dtype=np.float64)
+        b = np.broadcast_to(self.reference(), t.shape + (3,)).copy()
+        for e in self.events:
+            i0 = int(np.searchsorted(t, e.t0, side="right"))
+            i1 = int(np.searchsorted(t, e.t0 + e.dur, side="left"))
+            u = (t[i0:i1] - e.t0) / e.dur
+            b[i0:i1] += (np.sin(math.pi * u) ** 2)[:, None] * np.asarray(e.vec)
+        return b
+
+    def disturbed(self, t: F64) -> NDArray[np.bool_]:
+        """(n,) True inside a disturbance event."""
+        t = np.asarray(t, dtype=np.float64)
+        out = np.zeros(t.shape, bool)
+        for e in self.events:
+            out |= (t > e.t0) & (t < e.t0 + e.dur)
+        return out
+
+
+def mag_events(duration_s: float, count: int, strength_ut: float, seed: int = 0) -> List[MagEvent]:
+    """count disturbance events spread over the run (one per equal slice, at a seeded place in it, 2-8 s long,
+    strength_ut * 0.5..1 in a seeded direction), from the seed's own stream (the motion and noise unchanged)."""
+    if count < 0:
+        raise ValueError(f"the number of disturbance events must be >= 0, got {count}")
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(4)[3])
+    out = []
+    if count == 0 or duration_s <= 0:
+        return out
+    slot = duration_s / count
+    for k in range(count):
+        dur = min(float(rng.uniform(2.0, 8.0)), 0.8 * slot)
+        t0 = k * slot + float(rng.uniform(0.1, 0.9)) * (slot - dur)
+        v = rng.normal(size=3)
+        v *= strength_ut * float(rng.uniform(0.5, 1.0)) / float(np.linalg.norm(v))
+        out.append(MagEvent(t0, dur, (float(v[0]), float(v[1]), float(v[2]))))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------------------
 # Sensor model
 
 @dataclass
@@ -395,9 +545,14 @@ class SensorModel:
     accel_bias_walk_mg: float = 0.02           # random walk, mg per sqrt(s)
     gyro_scale_sigma: float = 0.002            # relative scale error per axis (1 sigma)
     accel_scale_sigma: float = 0.002
+    mag_noise_ut: float = 0.3                  # magnetometer white noise per sample, uT (1 sigma; QMC5883L-like)
+    mag_hard_iron_ut: Tuple[float, float, float] = (0.0, 0.0, 0.0)   # m_raw = soft m + hard: an uncalibrated part
+    mag_soft_iron: Tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # row-major 3x3
 
     def ideal(self) -> "SensorModel":
-        return SensorModel(**{f.name: 0.0 for f in fields(self)})
+        """No noise, bias or scale error; the magnetometer exact (no hard or soft iron)."""
+        zero = {f.name: 0.0 for f in fields(self) if not f.name.startswith("mag_")}
+        return SensorModel(**zero, mag_noise_ut=0.0)
 
 
 @dataclass
@@ -414,6 +569,8 @@ class SimResult:
     true_gyro: F64              # (N,3) ideal gyro sample (rate carrying truth from t_{k-1} to t_k), rad/s
     true_accel: F64             # (N,3) ideal specific force at t_k, body frame, m/s^2
     gyro_bias: F64              # (N,3) the bias added (rad/s), zeros without noise
+    mag: F64 = field(default_factory=lambda: np.zeros((0, 3)))       # (N,3) magnetometer, uT, body axes
+    true_mag: F64 = field(default_factory=lambda: np.zeros((0, 3)))  # (N,3) the field in body axes, uT
     profile: str = ""
     rate_hz: float = 0.0
     seed: int = 0
@@ -439,7 +596,8 @@ class Simulator:
 
     def __init__(self, profile: str, rate_hz: float, duration_s: float = 3600.0, seed: int = 0,
                  noise: bool = True, gyro_range_dps: int = 2000, accel_range_g: int = 16,
-                 sensor: Optional[SensorModel] = None, **params: Any) -> None:
+                 sensor: Optional[SensorModel] = None, mag_field: Optional[MagField] = None,
+                 **params: Any) -> None:
         if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and 0 < rate_hz <= 1e6):
             raise ValueError(f"rate must be a positive number of Hz up to 1e6, got {rate_hz}")
         if not (math.isfinite(duration_s) and duration_s >= 0):
@@ -461,6 +619,8 @@ class Simulator:
         self._accel_bias = m.accel_bias_sigma_mg * 1e-3 * G * rng.standard_normal(3)
         self._walk = np.zeros(6)  # bias random-walk state (gyro rad/s, accel m/s^2)
         self.k = 0  # index of the next sample
+        self.mag_field = mag_field if mag_field is not None else MagField()
+        self.magnetometer = MagSensor(self.mag_field, self.model, seed, stream=2)
 
     def time_us(self, k: NDArray[np.int64]) -> NDArray[np.int64]:
         """Sample k's timestamp: round(k * 1e6 / rate) microseconds (so dt jitters by 1 us when 1e6/rate is not
@@ -502,10 +662,31 @@ class Simulator:
             gb = np.zeros((n, 3))
             raw_g, raw_a = quantize(w, self.glsb), quantize(f, self.alsb)
             gyro, accel = w.copy(), f.copy()
+        true_m, meas_m = self.magnetometer.sample(t, q)
         return SimResult(t=t, t_us=t_us, gyro=gyro, accel=accel, raw_gyro=raw_g, raw_accel=raw_a, truth_q=q,
-                         true_gyro=w, true_accel=f, gyro_bias=gb, profile=self.profile, rate_hz=self.rate_hz,
+                         true_gyro=w, true_accel=f, gyro_bias=gb, mag=meas_m, true_mag=true_m,
+                         profile=self.profile, rate_hz=self.rate_hz,
                          seed=self.seed, noise=self.noise, gyro_range_dps=self.gyro_range_dps,
                          accel_range_g=self.accel_range_g)
+
+
+class MagSensor:
+    """The magnetometer: m_raw = soft (R(q)^T B_earth(t)) + hard + white noise (SensorModel's mag_* fields), uT,
+    body axes. Its noise comes from its own stream of the seed (stream 2: the samples beside the IMU's; stream 4:
+    a separate file at its own rate), consumed in order (blocks concatenate to one run)."""
+
+    def __init__(self, mag_field: MagField, model: SensorModel, seed: int = 0, stream: int = 2) -> None:
+        self.field, self.model = mag_field, model
+        self._rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(5)[stream])
+        self._soft = np.asarray(model.mag_soft_iron, np.float64).reshape(3, 3)
+        self._hard = np.asarray(model.mag_hard_iron_ut, np.float64).reshape(3)
+
+    def sample(self, t: F64, q: F64) -> Tuple[F64, F64]:
+        """(true field in body axes (n, 3), measured (n, 3)) at the sorted times t with attitudes q (n, 4)."""
+        true_m = rot.rotate_inv(q, self.field.earth(t))
+        z = self._rng.standard_normal((len(t), 3))
+        meas = true_m @ self._soft.T + self._hard + self.model.mag_noise_ut * z
+        return true_m, meas
 
 
 def sample_count(rate_hz: float, duration_s: float) -> int:
@@ -515,8 +696,10 @@ def sample_count(rate_hz: float, duration_s: float) -> int:
 
 def simulate(profile: str, rate_hz: float, duration_s: float, seed: int = 0, noise: bool = True,
              gyro_range_dps: int = 2000, accel_range_g: int = 16, *, sensor: Optional[SensorModel] = None,
-             **params: Any) -> SimResult:
+             mag_field: Optional[MagField] = None, **params: Any) -> SimResult:
     """Simulate `duration_s` seconds of `profile` sampled at `rate_hz` (see the module docstring).
-    Keyword extras: sensor (a SensorModel) and the profile's parameters (PROFILES[name].defaults)."""
-    s = Simulator(profile, rate_hz, duration_s, seed, noise, gyro_range_dps, accel_range_g, sensor, **params)
+    Keyword extras: sensor (a SensorModel), mag_field (a MagField; default 50 uT, dip 60 deg, no declination, no
+    disturbance) and the profile's parameters (PROFILES[name].defaults)."""
+    s = Simulator(profile, rate_hz, duration_s, seed, noise, gyro_range_dps, accel_range_g, sensor, mag_field,
+                  **params)
     return s.next(sample_count(s.rate_hz, duration_s))

@@ -47,12 +47,19 @@ def test_analytic_body_rate_is_the_derivative_of_truth(profile: str) -> None:
 
 
 def test_ideal_gyro_is_the_mean_rate_over_each_interval() -> None:
-    r = sim.simulate("drone", 1000, 10, seed=4, noise=False)
-    motion = sim.make_motion("drone", 10, seed=4)
+    # without the motor vibration the motion is smooth on the scale of a sample interval
+    r = sim.simulate("drone", 1000, 10, seed=4, noise=False, vibration_g=0.0)
+    motion = sim.make_motion("drone", 10, seed=4, vibration_g=0.0)
     mid = motion.body_rate(r.t - 0.0005)
     # the increment's rotation vector differs from the midpoint rate only at second order in dt
     assert np.max(np.abs(r.gyro - mid)) < 2e-3
     assert np.max(np.linalg.norm(r.gyro, axis=1)) > 5  # and the profile really moves
+    # with it (lines near 170 and 340 Hz at 1 kHz), the sample is the mean over the interval, not the midpoint
+    r = sim.simulate("drone", 1000, 2, seed=4, noise=False)
+    motion = sim.make_motion("drone", 2, seed=4)
+    sub = (np.arange(64) + 0.5) / 64
+    mean = np.mean([motion.body_rate(r.t[1:] - 1e-3 + 1e-3 * u) for u in sub], axis=0)
+    assert np.max(np.abs(r.gyro[1:] - mean)) < 2e-3
 
 
 def test_accelerometer_at_rest_reads_gravity_in_body_frame() -> None:
@@ -135,12 +142,12 @@ def test_accel_lsb_is_exact_ratio(rng_g: int, lsb_per_g: int) -> None:
 
 
 def test_quantisation_and_saturation() -> None:
-    r = sim.simulate("drone", 1000, 20, seed=3, gyro_range_dps=250, accel_range_g=2)
+    r = sim.simulate("drone", 1000, 20, seed=3, gyro_range_dps=250, accel_range_g=2, burst_g=2.5)
     assert r.raw_gyro.dtype == np.int16 and r.raw_accel.dtype == np.int16
     assert np.array_equal(r.gyro, r.raw_gyro * sim.gyro_lsb(250))  # reported = counts * LSB exactly
     assert np.array_equal(r.accel, r.raw_accel * sim.accel_lsb(2))
     assert r.raw_gyro.max() == 32767 and r.raw_gyro.min() == -32768  # 1000 deg/s flips clip at 250 deg/s
-    assert r.raw_accel.max() == 32767 or r.raw_accel.min() == -32768  # bursts beyond 2 g clip
+    assert r.raw_accel.max() == 32767 or r.raw_accel.min() == -32768  # dashes beyond 2 g clip
     ideal = sim.simulate("drone", 1000, 20, seed=3, noise=False, gyro_range_dps=2000)
     lsb = sim.gyro_lsb(2000)
     assert np.array_equal(ideal.gyro, ideal.true_gyro)  # unquantised without noise
@@ -227,3 +234,119 @@ def test_cli_errors(tmp_path, capsys) -> None:
     with pytest.raises(SystemExit):
         cli.main(["sim", "--profile", "slow", "--duration", "nan", "-o", str(tmp_path / "a.csv")])
     assert "positive finite" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("profile", list(sim.PROFILES))
+def test_specific_force_is_the_trajectory_second_derivative(profile: str) -> None:
+    """Issue 20: every profile is a trajectory: lin_acc = p'' and velocity = p' (central differences of the
+    closed-form position), and the accelerometer reads R^T (p'' + g z)."""
+    motion = sim.make_motion(profile, 30.0, seed=2, **({"vibration_g": 0.0} if profile == "drone" else {}))
+    t = np.linspace(0.01, 29.9, 3001)
+    h = 1e-4
+    p = [motion.position(t + k * h) for k in (-1, 0, 1)]
+    v_num = (p[2] - p[0]) / (2 * h)
+    a_num = (p[2] - 2 * p[1] + p[0]) / (h * h)
+    v, a = motion.velocity(t), motion.lin_acc(t)
+    assert np.max(np.abs(v - v_num)) < 1e-5 * (1 + np.max(np.abs(v)))
+    assert np.max(np.abs(a - a_num)) < 1e-3 * (1 + np.max(np.abs(a)))
+    q = motion.quat(t)
+    assert np.allclose(motion.specific_force(t, q), rot.rotate_inv(q, a + sim.G * np.array([0, 0, 1.0])))
+
+
+def test_drone_accelerates_brakes_and_holds_station() -> None:
+    """Position and velocity stay bounded over a long flight (every dash is followed by one back), and the
+    vehicle is at rest (translation) between dashes."""
+    m = sim.make_motion("drone", 600.0, seed=5, vibration_g=0.0)
+    t = np.arange(0, 600.0, 0.01)
+    p, v = m.position(t), m.velocity(t)
+    assert np.max(np.linalg.norm(p, axis=1)) < 2.0 and np.max(np.linalg.norm(v, axis=1)) < 4.0
+    assert np.max(np.linalg.norm(m.lin_acc(t), axis=1)) > 0.9 * 1.5 * sim.G * 0.3  # dashes happen
+    # the mean velocity over the flight is ~0: no drift away from the station
+    assert np.linalg.norm(v.mean(axis=0)) < 0.05
+    m.accel_sines = []  # the hover sway aside, each dash starts and ends at rest
+    for b in m.bursts:
+        assert np.allclose(m.velocity(np.array([b.t0, b.t0 + b.dur])), 0.0, atol=1e-12)
+
+
+def test_motor_vibration_is_a_spectrum_at_the_sample_rate() -> None:
+    """The drone's accelerometer carries the motor lines near 170 Hz (and 340 Hz) at 1 kHz; at 285.7 Hz they
+    alias to |f - k fs| as a real sampled sensor would."""
+    def spectrum(hz: float) -> tuple:
+        # the vibration as sampled: the same flight with and without it
+        r = sim.simulate("drone", hz, 20.0, seed=1, noise=False)
+        hover = sim.simulate("drone", hz, 20.0, seed=1, noise=False, vibration_g=0.0)
+        a = (r.accel - hover.accel)[:, 2]
+        f = np.fft.rfftfreq(len(a), 1.0 / hz)
+        return f, np.abs(np.fft.rfft(a * np.hanning(len(a))))
+    f, s = spectrum(1000.0)
+    top = f[np.argsort(s)[-8:]]
+    assert np.all(((top > 150) & (top < 190)) | ((top > 310) & (top < 370))), top
+    rate = 1e6 / 3500
+    f, s = spectrum(rate)
+    peak = f[int(np.argmax(s))]
+    aliases = [abs(m * 170.0 * k - n * rate) for k in (1, 2) for m in (0.94, 0.98, 1.02, 1.06) for n in range(4)]
+    assert min(abs(peak - a) for a in aliases) < 2.0, peak
+    r = sim.simulate("drone", 1000, 20.0, seed=1, noise=False)
+    hover = sim.simulate("drone", 1000, 20.0, seed=1, noise=False, vibration_g=0.0)
+    rms = float(np.sqrt(np.mean(np.sum((r.accel - hover.accel) ** 2, axis=1)))) / sim.G
+    assert 0.08 < rms < 0.12  # 0.1 g RMS of vibration
+
+
+def test_magnetometer_reads_the_field_in_body_axes() -> None:
+    f = sim.MagField(field_ut=48.0, inclination_deg=65.0, declination_deg=10.0)
+    b = f.reference()
+    assert abs(float(np.linalg.norm(b)) - 48.0) < 1e-12
+    assert abs(math.degrees(math.atan2(-b[2], math.hypot(b[0], b[1]))) - 65.0) < 1e-12  # dip down
+    assert abs(math.degrees(math.atan2(b[0], b[1])) - 10.0) < 1e-12  # east of north
+    r = sim.simulate("slow", 100, 30, seed=3, noise=False, mag_field=f)
+    assert np.allclose(r.mag, rot.rotate_inv(r.truth_q, b), atol=1e-12)
+    noisy = sim.simulate("slow", 100, 30, seed=3, mag_field=f)
+    assert 0.25 < float(np.std(noisy.mag - noisy.true_mag)) < 0.35  # 0.3 uT white noise
+    assert np.array_equal(noisy.truth_q, r.truth_q)  # the magnetometer does not change the motion
+
+
+def test_disturbance_events_change_strength_and_dip_then_leave() -> None:
+    ev = sim.mag_events(120.0, 3, 30.0, seed=4)
+    assert len(ev) == 3 and all(0 <= e.t0 and e.t0 + e.dur <= 120.0 for e in ev)
+    assert ev == sim.mag_events(120.0, 3, 30.0, seed=4) and ev != sim.mag_events(120.0, 3, 30.0, seed=5)
+    f = sim.MagField(events=ev)
+    t = np.arange(0, 120, 0.05)
+    n = np.linalg.norm(f.earth(t), axis=1)
+    inside = f.disturbed(t)
+    assert np.allclose(n[~inside], 50.0) and np.max(np.abs(n[inside] - 50.0)) > 5.0
+    a = sim.simulate("static", 100, 20, seed=4)
+    b = sim.simulate("static", 100, 20, seed=4, mag_field=f)
+    assert np.array_equal(a.gyro, b.gyro) and np.array_equal(a.accel, b.accel)
+
+
+def test_hard_and_soft_iron_of_the_sensor_model() -> None:
+    soft = (1.1, 0.05, 0.0, 0.05, 0.9, 0.0, 0.0, 0.0, 1.0)
+    model = sim.SensorModel(mag_hard_iron_ut=(20.0, -10.0, 5.0), mag_soft_iron=soft, mag_noise_ut=0.0)
+    r = sim.simulate("slow", 50, 10, seed=1, sensor=model)
+    expect = r.true_mag @ np.asarray(soft).reshape(3, 3).T + np.array([20.0, -10.0, 5.0])
+    assert np.allclose(r.mag, expect, atol=1e-12)
+    assert sim.SensorModel().ideal().mag_soft_iron == (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def test_cli_writes_the_magnetometer_columns_and_file(tmp_path, capsys) -> None:
+    from imuq import magnetometer as magin
+    imu, mag, truth = tmp_path / "imu.csv", tmp_path / "mag.csv", tmp_path / "truth.csv"
+    assert cli.main(["sim", "--profile", "slow", "--duration", "4", "--rate", "200", "-o", str(imu), "--truth",
+                     str(truth), "--mag", "--mag-output", str(mag), "--mag-rate", "50", "--inclination", "70",
+                     "--declination", "-5", "--no-noise"]) == 0
+    cols, comments = csvio.read_columns(imu, csvio.IMU_COLUMNS + magin.MAG_COLUMNS)
+    assert any("inclination_deg=70" in c for c in comments)
+    q = csvio.read_quat_csv(truth).q
+    f = sim.MagField(inclination_deg=70.0, declination_deg=-5.0)
+    m = np.column_stack([cols[c] for c in magin.MAG_COLUMNS])
+    assert np.allclose(m, rot.rotate_inv(q, f.reference()), atol=1e-9)
+    t_us, mm = magin.read_mag_file(mag)
+    assert len(t_us) == 200 and t_us[1] == 20000
+    # the separate file's samples at 50 Hz are the IMU's at the same instants (ideal sensor)
+    assert np.allclose(mm, m[::4], atol=1e-9)
+    # the IMU CSV without --mag keeps the 6-axis header
+    assert cli.main(["sim", "--profile", "static", "--duration", "1", "-o", str(tmp_path / "six.csv")]) == 0
+    csvio.read_imu_csv(tmp_path / "six.csv")
+    assert cli.main(["sim", "--profile", "static", "--duration", "1", "-o", str(tmp_path / "x.csv"),
+                     "--mag-output", str(mag)]) == 2
+    assert "exists" in capsys.readouterr().err
