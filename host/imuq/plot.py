@@ -22,6 +22,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from . import csvio  # noqa: E402
+from . import rotation as rot  # noqa: E402
 from .errors import CliError  # noqa: E402
 from .eval import ErrorStats, error_summary  # noqa: E402
 
@@ -312,6 +313,26 @@ class FlightSeries:
     _device_last: Dict[str, int] = field(default_factory=dict)
     _reset_pending: bool = False
     truth_label: str = "truth"  # what the truth is called in the legend (a ULog's: the autopilot's reference)
+    nine: bool = False          # a 9-axis estimate (heading=magnetometer): errors titled without alignment
+    mag_norm: Optional[Envelope] = None   # the magnetometer panel (--mag): |m| uT and the dip seen through the
+    mag_dip: Optional[Envelope] = None    # estimate's attitude, at the magnetometer's own times
+    mag_time: Optional[TimeAxis] = None
+    mag_unusable: int = 0
+
+    def add_mag(self, t: np.ndarray, m: np.ndarray, q: np.ndarray) -> None:
+        """Magnetometer samples (n, 3) uT at times t (s) with the estimate's attitude q (n, 4) at each: their
+        norm and dip (the angle of the field below the estimated horizontal), unusable ones counted."""
+        from .magnetometer import usable
+        if self.mag_norm is None or self.mag_dip is None or self.mag_time is None:
+            self.mag_norm, self.mag_dip, self.mag_time = Envelope(), Envelope(), TimeAxis()
+        ok = usable(m)
+        self.mag_unusable += int(np.count_nonzero(~ok))
+        if not ok.any():
+            return
+        e = rot.rotate(rot.normalize(q[ok]), m[ok])
+        self.mag_norm.add(np.linalg.norm(m[ok], axis=1))
+        self.mag_dip.add(np.degrees(np.arctan2(-e[:, 2], np.hypot(e[:, 0], e[:, 1]))))
+        self.mag_time.add(np.asarray(t, np.float64)[ok])
 
     def __post_init__(self) -> None:
         for name in ("roll", "pitch", "yaw") + QUAT + ("err_incl", "err_unaligned"):
@@ -539,11 +560,17 @@ def read_csv(path: PathLike) -> Dict[str, np.ndarray]:
 
 def series_from_file(path: PathLike, truth_path: Optional[PathLike] = None,
                      progress: Optional[Callable[[int, int], None]] = None,
-                     truth_label: str = "truth") -> FlightSeries:
-    """The FlightSeries of a log or replay output read block by block (and of its truth file)."""
+                     truth_label: str = "truth", mag_path: Optional[PathLike] = None) -> FlightSeries:
+    """The FlightSeries of a log or replay output read block by block (and of its truth file; with mag_path, a
+    t,mx,my,mz file or an IMU CSV with those columns: each magnetometer sample seen through the estimate at the
+    first record at or after its time)."""
+    from .eval import nine_axis
+    from .magnetometer import read_mag_file
     s = FlightSeries(truth_label=truth_label)
     truth = TruthCursor(truth_path) if truth_path is not None else None
     try:
+        s.nine = nine_axis(csvio.leading_comments(path))
+        mt, mm = read_mag_file(mag_path) if mag_path is not None else (None, None)
         reader = csvio.TableReader(path, ("t",) + QUAT, exact=False, allow_time_resets=RESET, progress=progress)
         with reader.items() as items:
             for item in items:
@@ -559,6 +586,13 @@ def series_from_file(path: PathLike, truth_path: Optional[PathLike] = None,
                 c = item.cols
                 q = np.column_stack([c[k] for k in QUAT])
                 s.add_block(c["t"], q, truth.at(c["t"]) if truth is not None else None)
+                if mt is not None and mm is not None and len(c["t"]):
+                    t_us = np.rint(c["t"] * 1e6).astype(np.int64)
+                    k = int(np.searchsorted(mt, t_us[-1], side="right"))
+                    if k:
+                        idx = np.searchsorted(t_us, mt[:k], side="left")
+                        s.add_mag(mt[:k] / 1e6, mm[:k], q[idx])
+                        mt, mm = mt[k:], mm[k:]
     except csvio.CsvFormatError as exc:
         raise CliError(str(exc)) from None
     finally:
@@ -580,7 +614,7 @@ def error_title(m: Dict[str, float]) -> str:
 
 
 def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
-    n_ax = 4 if s.errors is not None else 3
+    n_ax = (4 if s.errors is not None else 3) + (1 if s.mag_time is not None else 0)
     fig, axes = plt.subplots(n_ax, 1, figsize=(11, 2.6 * n_ax + 0.6), sharex=True)
     T = s.time.at
 
@@ -653,12 +687,27 @@ def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
             curve(ax, "err_unaligned", "total, unaligned", color="tab:gray", alpha=0.6)
             if "err_heading" in s.curves:
                 curve(ax, "err_heading", "heading (signed)", color="tab:green", alpha=0.8)
-            ax.set_title(error_title(m) if s.truth_label == "truth" else
-                         "difference to the reference: " + error_summary(m), fontsize=9)
+            ax.set_title(("error vs truth: " + error_summary(m, s.nine)) if s.truth_label == "truth" else
+                         "difference to the reference: " + error_summary(m, s.nine), fontsize=9)
             ax.legend(loc="upper right", fontsize=8)
         else:
             ax.set_title("error vs truth: no sample with a finite truth")
         ax.set_ylabel("error [deg]")
+    if s.mag_time is not None and s.mag_norm is not None and s.mag_dip is not None:
+        ax = axes[-1]
+        i, v = s.mag_norm.points()
+        ax.plot(s.mag_time.at(i), v, lw=1, color="tab:purple", label="|m|")
+        ax.set_ylabel("|m| [uT]")
+        ax3 = ax.twinx()
+        i, v = s.mag_dip.points()
+        ax3.plot(s.mag_time.at(i), v, lw=1, color="tab:olive", label="dip (estimate's horizontal)")
+        ax3.set_ylabel("dip [deg]")
+        ax.set_title("magnetometer: field strength and dip (a disturbance changes both)"
+                     + (f"; {s.mag_unusable} unusable samples (nan, empty, zero) skipped" if s.mag_unusable else ""),
+                     fontsize=9)
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax3.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
     for ax in axes:
         for x in s.reset_at:
             ax.axvline(x, color="black", ls="--", lw=0.8)
@@ -719,10 +768,10 @@ def check_image_path(path: PathLike) -> str:
 
 def save_plot(log_path: PathLike, out_path: PathLike, truth_path: Optional[PathLike] = None, dpi: int = 100,
               progress: Optional[Callable[[int, int], None]] = None, truth_label: str = "truth",
-              title: Optional[str] = None) -> Figure:
+              title: Optional[str] = None, mag_path: Optional[PathLike] = None) -> Figure:
     """log (and truth) read block by block -> image file, written to a temporary file renamed into place."""
     fmt = check_image_path(out_path)
-    s = series_from_file(log_path, truth_path, progress, truth_label)
+    s = series_from_file(log_path, truth_path, progress, truth_label, mag_path)
     fig = draw(s, title=title or f"imuq flight: {Path(log_path).name}")
     try:
         Path(out_path).parent.mkdir(parents=True, exist_ok=True)

@@ -142,3 +142,22 @@ def test_eval_cli_scores_a_nine_axis_estimate_without_alignment(tmp_path, capsys
     # ... unless --nine-axis says otherwise
     assert cli.main(["eval", str(tmp_path / "est6.csv"), str(tmp_path / "truth.csv"), "--nine-axis"]) == 0
     assert "total RMS          5.0000 deg  (2 acos|e_w|)" in capsys.readouterr().out
+
+
+def test_plot_takes_the_magnetometer(tmp_path) -> None:
+    from imuq import cli
+    from imuq.plot import series_from_file
+    imu, truth = tmp_path / "imu.csv", tmp_path / "truth.csv"
+    assert cli.main(["sim", "--profile", "slow", "--duration", "5", "--rate", "100", "-o", str(imu), "--truth",
+                     str(truth), "--mag", "--inclination", "64", "--no-noise"]) == 0
+    # the truth as the estimate: the dip seen through it is the field's, the norm its strength
+    s = series_from_file(truth, mag_path=imu)
+    assert s.mag_norm is not None and s.mag_dip is not None and s.mag_norm.n == 500
+    _, norm = s.mag_norm.points()
+    _, dip = s.mag_dip.points()
+    assert np.allclose(norm, 50.0, atol=1e-6) and np.allclose(dip, 64.0, atol=1e-6)
+    assert cli.main(["plot", str(truth), "--mag", str(imu), "-o", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 1000
+    # a file without the columns: one line, no image
+    assert cli.main(["plot", str(truth), "--mag", str(truth), "-o", str(tmp_path / "q.png")]) == 2
+    assert not (tmp_path / "q.png").exists()

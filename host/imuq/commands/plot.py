@@ -15,12 +15,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "...); --truth t,qw,qx,qy,qz adds the orientation error: inclination, "
                                    "heading-aligned total and unaligned total. Files are read in blocks; the "
                                    "statistics use every sample, the curves are decimated for drawing (the "
-                                   "minimum and maximum of each bucket of samples).")
+                                   "minimum and maximum of each bucket of samples). --mag adds a magnetometer "
+                                   "panel: the field's strength and its dip below the estimated horizontal (a "
+                                   "disturbance changes both); a 9-axis estimate (heading=magnetometer in its "
+                                   "comments) has its error titled without heading alignment.")
     p.add_argument("csv", type=Path, help="orientation CSV (t,qw,qx,qy,qz, optional flags,seq)")
     p.add_argument("-o", "--output", type=Path, required=True, help="image to write (.png, .svg, .pdf, ...)")
     p.add_argument("--truth", type=Path, default=None,
                    help="truth CSV t,qw,qx,qy,qz to compare with, or a PX4 ULog (.ulg): its vehicle_attitude, the "
                         "autopilot's own estimate, as the reference")
+    p.add_argument("--mag", type=Path, default=None, metavar="FILE",
+                   help="magnetometer CSV (t,mx,my,mz uT, or an IMU CSV with those columns) to plot beside")
     p.add_argument("--dpi", type=integer("--dpi", 20, 400), default=100, help="resolution (20..400, default 100)")
     add_force(p)
     p.set_defaults(func=run)
@@ -30,8 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from .. import progress
     from ..plot import check_image_path, save_plot
     check_image_path(args.output)
-    check_outputs([args.output], [args.csv, args.truth], args.force)
-    for path in (args.csv, args.truth):
+    check_outputs([args.output], [args.csv, args.truth, args.mag], args.force)
+    for path in (args.csv, args.truth, args.mag):
         if path is not None and path.is_dir():
             raise CliError(f"{path} is a directory, not a CSV file")
     from .. import ulog
@@ -40,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
             _plot_ulog(args)
         else:
             with progress.bar(f"plot {args.csv.name}") as update:
-                save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update)
+                save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update, mag_path=args.mag)
     except OutputError as exc:
         raise write_error(exc) from None
     print(f"imuq plot: wrote {args.output}")
