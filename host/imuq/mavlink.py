@@ -4,7 +4,12 @@ aeronautical frame (right-handed, Z-down, Y-right, X-front, ZYX, intrinsic)"): e
 
 imuq's quaternions rotate body FLU (x forward, y left, z up: the sensor's axes) to earth ENU; enu_flu_to_ned_frd
 converts. Angular rates are the mean body rate between consecutive orientations (from the quaternions: the
-rotation vector of q_prev^-1 q / dt), in FRD; 0 for the first orientation after a start or a device reset."""
+rotation vector of q_prev^-1 q / dt), in FRD; 0 for the first orientation after a start or a device reset.
+
+Heading: ATTITUDE's yaw and ATTITUDE_QUATERNION's q carry the estimate's heading. A 9-axis estimate (a
+magnetometer) has a real one, from magnetic north; with declination_deg (magnetic north east of true north) the
+attitude is turned about the vertical by it, so the yaw a ground station shows is the true heading, MAVLink's
+north. A 6-axis estimate's heading is relative to where the filter started (no declination makes it real)."""
 from __future__ import annotations
 
 import errno
@@ -56,6 +61,20 @@ def body_rate(q0: Sequence[float], q1: Sequence[float], dt_s: float) -> Tuple[fl
     return (dx * k, dy * k, dz * k)
 
 
+def _turn_about_up(c: Quat, q: Sequence[float]) -> Quat:
+    """c q for c = (cw, 0, 0, cz): the orientation q turned about the earth's vertical."""
+    cw, cz = c[0], c[3]
+    w, x, y, z = (float(v) for v in q)
+    return (cw * w - cz * z, cw * x - cz * y, cw * y + cz * x, cw * z + cz * w)
+
+
+def compass_heading_deg(q_enu_flu: Sequence[float]) -> float:
+    """The heading ATTITUDE's yaw gives for a body->ENU orientation: degrees clockwise from north in [0, 360)
+    (the body's nose projected on the horizontal)."""
+    w, x, y, z = _normalised(q_enu_flu)
+    return math.degrees(math.atan2(1 - 2 * (y * y + z * z), 2 * (x * y + w * z))) % 360.0
+
+
 def _normalised(q: Sequence[float]) -> Quat:
     w, x, y, z = (float(v) for v in q)
     n = math.sqrt(w * w + x * x + y * y + z * z)
@@ -71,7 +90,8 @@ class MavlinkOut:
     wants a component that is not a flight controller to say (ground stations then show no vehicle for it)."""
 
     def __init__(self, url: str, sysid: int = 1, compid: Optional[int] = None, role: str = "vehicle",
-                 baud: int = 57600, connection: Any = None, reconnect: bool = False) -> None:
+                 baud: int = 57600, connection: Any = None, reconnect: bool = False,
+                 declination_deg: float = 0.0) -> None:
         from pymavlink.dialects.v20 import common as mav2
 
         if role not in ROLES:
@@ -86,6 +106,11 @@ class MavlinkOut:
             compid = mav2.MAV_COMP_ID_IMU if compid is None else compid
         self.baud = baud
         self.reconnect = reconnect
+        if not (math.isfinite(declination_deg) and -180.0 <= declination_deg <= 180.0):
+            raise ValueError(f"declination must be within -180..180 deg, got {declination_deg}")
+        d = math.radians(declination_deg)
+        # q_true = q_z(-D) q_mag: a nose at magnetic heading H is at true heading H + D (clockwise from north)
+        self._decl = (math.cos(d / 2), 0.0, 0.0, -math.sin(d / 2)) if declination_deg else None
         self.conn = connection if connection is not None else open_link(url, baud)
         self.tcp = url.startswith("tcp:") and connection is None  # a peer that can go away
         self.down_since: Optional[float] = None  # the TCP peer went away (with reconnect: until it is back)
@@ -118,6 +143,8 @@ class MavlinkOut:
         if self._next_heartbeat_us is None or t_us >= self._next_heartbeat_us:
             self.heartbeat()
             self._next_heartbeat_us = t_us + 1_000_000
+        if self._decl is not None:
+            q_enu_flu = _turn_about_up(self._decl, q_enu_flu)
         q = enu_flu_to_ned_frd(q_enu_flu)
         rates = (0.0, 0.0, 0.0)
         if self._prev is not None and t_us > self._prev[0]:

@@ -119,3 +119,32 @@ def test_mavlink_imu_role_and_bad_output(tmp_path: Path) -> None:
     assert {(m.get_srcSystem(), m.get_srcComponent()) for m in gcs.msgs} == {(7, mav2.MAV_COMP_ID_IMU)}
     r = imuq("sbc", "--simulate", "--duration", "1", "--mavlink", gcs.url, "--no-filter")
     assert r.returncode == 2 and "--mavlink sends orientations" in r.stderr
+
+
+@given(st.floats(0.0, 359.99), st.floats(-40.0, 40.0), st.floats(-30.0, 30.0))
+def test_attitude_yaw_is_the_heading_of_a_nine_axis_estimate(heading: float, tilt: float, decl: float) -> None:
+    """Issue 20: the yaw a ground station shows is the estimate's compass heading (from north, clockwise), plus the
+    declination when one is given (magnetic -> true north); pitch and roll are not changed by it."""
+    from imuq.mavlink import MavlinkOut, compass_heading_deg
+
+    class Sink:
+        def __init__(self) -> None:
+            self.parser, self.msgs = mav2.MAVLink(None), []
+
+        def write(self, buf: bytes) -> None:
+            self.msgs += [m for m in self.parser.parse_buffer(buf) or []]
+
+    yaw_enu = math.radians(90.0 - heading)
+    q = Rotation.from_euler("ZX", [yaw_enu, math.radians(tilt)])  # the nose at the heading, rolled
+    x, y, z, w = q.as_quat()
+    assert abs((compass_heading_deg((w, x, y, z)) - heading + 180) % 360 - 180) < 1e-9
+    sent = {}
+    for d in (0.0, decl):
+        sink = Sink()
+        out = MavlinkOut("udpout:127.0.0.1:9", connection=sink, declination_deg=d)
+        out.attitude(0, (w, x, y, z))
+        att = [m for m in sink.msgs if m.get_type() == "ATTITUDE"][0]
+        got = math.degrees(att.yaw) % 360.0
+        assert abs((got - (heading + d) + 180) % 360 - 180) < 1e-4, (got, heading, d)
+        sent[d] = (att.roll, att.pitch)
+    assert np.allclose(sent[0.0], sent[decl], atol=1e-6)

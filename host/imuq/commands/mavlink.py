@@ -10,7 +10,7 @@ from .. import protocol as P
 from ..mavlink import DEFAULT_OUT, ROLES, MavlinkOut
 from ..session import LinkLost, Reconnected, Session
 from ..telemetry import Unwrapper
-from ._common import add_link_args, summary_line
+from ._common import add_link_args, number, summary_line
 
 
 def _id(text: str) -> int:
@@ -33,6 +33,9 @@ def add_mavlink_args(p: argparse.ArgumentParser, out_flag: str) -> None:
                         "autopilot (MAV_AUTOPILOT_INVALID)")
     p.add_argument("--mavlink-baud", type=int, default=57600, metavar="BAUD",
                    help=f"baud rate when {out_flag} is a serial device (default 57600)")
+    p.add_argument("--declination", type=number("--declination", lo=-180.0, hi=180.0), default=0.0, metavar="DEG",
+                   help="magnetic north east of true north: a 9-axis estimate's heading (from magnetic north) is "
+                        "sent as the true heading (default 0)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -55,7 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     out = MavlinkOut(args.out, sysid=args.sysid, compid=args.compid, role=args.role, baud=args.mavlink_baud,
-                     reconnect=args.reconnect)
+                     reconnect=args.reconnect, declination_deg=args.declination)
     try:
         with Session(args.port, baud=args.baud, reconnect=args.reconnect) as sess:
             unwrap = Unwrapper()

@@ -187,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
             if args.mavlink:
                 from ..mavlink import MavlinkOut
                 mav = MavlinkOut(args.mavlink, sysid=args.sysid, compid=args.compid, role=args.role,
-                                 baud=args.mavlink_baud)
+                                 baud=args.mavlink_baud, declination_deg=args.declination)
                 mav_every = max(1, int(round(settings.rate_hz / args.mavlink_rate)))
             glsb, alsb = sim.gyro_lsb(settings.gyro_range_dps), sim.accel_lsb(settings.accel_range_g)
             print(f"imuq sbc: MPU-6050 on {where} at 0x{args.address:02x}: {settings.rate_hz:g} Hz "

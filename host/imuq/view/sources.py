@@ -18,6 +18,7 @@ from .. import csvio
 from .. import protocol as P
 from .._native.ahrs import FLAG_NAMES
 from ..errors import INTERNAL_ERROR, CliError
+from ..eval import NINE_AXIS_COMMENT
 from ..live import LiveState
 from ..log import ORIENTATION_COLUMNS
 from ..session import LinkLost, Reconnected, Session
@@ -50,16 +51,34 @@ def _finite(v: float) -> Optional[float]:
     return v if math.isfinite(v) else None
 
 
+def compass_deg(w: float, x: float, y: float, z: float) -> float:
+    """The compass heading of a body->ENU orientation, degrees in [0, 360): 0 north, 90 east (clockwise from
+    above), the direction of the body's forward (x) axis projected on the horizontal (ZYX yaw: 90 - yaw_ENU)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not (n > 0 and math.isfinite(n)):
+        return math.nan
+    w, x, y, z = w / n, x / n, y / n, z / n
+    east = 1 - 2 * (y * y + z * z)       # R[0][0]: the body x axis' east component
+    north = 2 * (x * y + w * z)          # R[1][0]: its north component
+    return math.degrees(math.atan2(east, north)) % 360.0
+
+
+HEADING_SOURCES = ("magnetometer", "relative")
+
+
 def frame(seq: Optional[int], t_us: int, q: Sequence[float], flags: Optional[int],
-          q16: Optional[Sequence[int]] = None) -> Message:
-    """One orientation as the page gets it: q (w,x,y,z as recorded), roll/pitch/yaw in degrees (telemetry).
-    Strict JSON: a value that is not finite is null, and `valid` is false when q is no rotation (a zero or
-    non-finite quaternion: nothing to draw)."""
+          q16: Optional[Sequence[int]] = None, heading_source: str = "relative") -> Message:
+    """One orientation as the page gets it: q (w,x,y,z as recorded), roll/pitch/yaw in degrees (telemetry), the
+    compass heading (compass_deg) and its source: magnetometer (a 9-axis estimate: heading from north) or relative
+    (6-axis: heading from wherever the filter started). Strict JSON: a value that is not finite is null, and
+    `valid` is false when q is no rotation (a zero or non-finite quaternion: nothing to draw)."""
     w, x, y, z = (float(v) for v in q)
     roll, pitch, yaw = euler_deg(w, x, y, z)
     valid = all(math.isfinite(v) for v in (roll, pitch, yaw))
     out: Message = {"seq": seq, "t_us": int(t_us), "q": [_finite(v) for v in (w, x, y, z)],
                     "euler": [_finite(v) for v in (roll, pitch, yaw)], "valid": valid,
+                    "heading": _finite(compass_deg(w, x, y, z)) if valid else None,
+                    "heading_source": heading_source,
                     "flags": flags, "flag_names": flag_names(flags) if flags is not None else []}
     if q16 is not None:
         out["q16"] = [int(v) for v in q16]
@@ -250,6 +269,7 @@ class Track:
         self._tf = tempfile.TemporaryFile(prefix="imuq-view-")
         self._rf = tempfile.TemporaryFile(prefix="imuq-view-")
         self.n, self.lost, self.resets = 0, 0, 0
+        self.nine = False  # a 9-axis estimate (its comments say heading=magnetometer: imuq.eval.nine_axis)
         self._offset = 0.0
         self._last_raw: Optional[float] = None
         self._steps: List[np.ndarray] = []  # positive steps before the first reset (up to STEP_SAMPLE of them)
@@ -260,6 +280,8 @@ class Track:
             for item in items:
                 if isinstance(item, csvio.Comment):
                     words = item.text.split()
+                    if NINE_AXIS_COMMENT in words:
+                        self.nine = True
                     if item.text.startswith("lost ") and len(words) > 1 and csvio.is_decimal(words[1]):
                         self.lost += int(words[1])
                     elif item.text.startswith("device reset"):
@@ -330,7 +352,8 @@ class Playback:
                     counter("duration", "duration", round(span, 3), "s"),
                     counter("rate", "mean rate", round((len(tr.t) - 1) / span, 1) if span > 0 else 0.0, "Hz"),
                     counter("lost", "lost (from the log)", tr.lost), counter("resets", "device resets", tr.resets)]
-        return {"type": "state", "frame": frame(seq, int(round(tr.t[i] * 1e6)), tr.q[i], flags),
+        return {"type": "state", "frame": frame(seq, int(round(tr.t[i] * 1e6)), tr.q[i], flags,
+                                                heading_source="magnetometer" if tr.nine else "relative"),
                 "counters": counters, "status": None, "link": {"up": True, "message": ""},
                 "playback": {"t": float(tr.t[i]), "pos": self.pos, "playing": self.playing, "speed": self.speed}}
 

@@ -113,10 +113,27 @@ function showCounters(counters) {
   }
 }
 
+// the compass: the needle points where the body's nose points, clockwise from north (0) seen from above; a
+// 6-axis estimate's heading is relative to wherever the filter started (no magnetometer): said so, and drawn amber
+function showHeading(f) {
+  const h = f.heading;
+  const source = f.heading_source || "relative";
+  $("compass").dataset.source = source;
+  if (h === null || h === undefined) {
+    $("heading").textContent = "–";
+    return;
+  }
+  $("needle").setAttribute("transform", `rotate(${h.toFixed(2)})`);
+  $("heading").textContent = h.toFixed(1) + "°";
+  $("heading-source").textContent = source === "magnetometer" ? "from north (magnetometer)"
+    : "relative (6-axis: no magnetometer)";
+  view.heading = { deg: h, source };
+}
+
 function apply(m) {
   const f = m.frame;
   if (f && !f.valid) {  // a zero or non-finite quaternion in the data: nothing to draw, say so
-    for (const id of ["roll", "pitch", "yaw"]) $(id).textContent = "–";
+    for (const id of ["roll", "pitch", "yaw", "heading"]) $(id).textContent = "–";
     $("quat").textContent = "not a rotation: " + f.q.map((v) => (v === null ? "null" : String(v))).join(", ");
   } else if (f) {
     const [w, x, y, z] = f.q;
@@ -126,6 +143,7 @@ function apply(m) {
     $("pitch").textContent = deg(f.euler[1]);
     $("yaw").textContent = deg(f.euler[2]);
     $("quat").textContent = f.q.map((v) => v.toFixed(6)).join(", ");
+    showHeading(f);
     $("time").textContent = (f.t_us / 1e6).toFixed(3);
     $("seq").textContent = f.seq === null ? "–" : String(f.seq);
     const flags = f.flags === null ? 0 : f.flags;
