@@ -175,19 +175,22 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
     bad input: the message names the line. An 'imuq log --raw' file gives its SI columns, with a fresh filter after
     each device reset. A magnetometer -- mx,my,mz columns of the IMU CSV (header t,gx,gy,gz,ax,ay,az,mx,my,mz; an
     empty field: no sample on that row) or the file `mag` (t,mx,my,mz) -- gives the 9-axis estimate (mode ahrs, not
-    quantize; use_mag=False ignores the columns); what became of its samples is added to mag_counts."""
+    quantize; use_mag=False ignores the columns, not the file); what became of its samples is added to
+    mag_counts."""
     raw_log = is_raw_log(src)
     try:
         has_cols = not raw_log and magin.header_has_mag(csvio.leading_lines(src, max_lines=10000)[1])
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
-    nine = use_mag and (has_cols or mag is not None)
+    use_cols = has_cols and use_mag
+    nine = use_cols or mag is not None
     if nine and mode != "ahrs":
         raise ReplayError("a magnetometer needs --mode ahrs (the gyro integrator has no heading correction)")
     if nine and quantize and arith == "q16":
         raise ReplayError("--quantize with a magnetometer is not supported: the 9-axis replay takes the SI samples")
-    if has_cols and mag is not None:
-        raise ReplayError(f"{src} has mx,my,mz columns and a magnetometer file is given too: use one")
+    if use_cols and mag is not None:
+        raise ReplayError(f"{src} has mx,my,mz columns and a magnetometer file is given too: add --no-mag to "
+                          f"fuse the file's instead of the columns")
     counts = mag_counts if mag_counts is not None else magin.MagCounts()
     cols = csvio.IMU_COLUMNS + (magin.MAG_COLUMNS if has_cols else ())
     reader = csvio.TableReader(src, cols, exact=not raw_log, progress=progress,

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from imuq import csvio, magnetometer as magin, rotation as rot
+from clirun import one_line_error
 from imuq.eval import ErrorStats, evaluate, nine_axis
 
 
@@ -161,3 +162,81 @@ def test_plot_takes_the_magnetometer(tmp_path) -> None:
     # a file without the columns: one line, no image
     assert cli.main(["plot", str(truth), "--mag", str(truth), "-o", str(tmp_path / "q.png")]) == 2
     assert not (tmp_path / "q.png").exists()
+
+
+def _sim_files(tmp_path, seconds: float = 20.0):
+    from imuq import cli
+    imu, truth, mag = tmp_path / "imu.csv", tmp_path / "truth.csv", tmp_path / "mag.csv"
+    assert cli.main(["sim", "--profile", "drone", "--duration", str(seconds), "--rate", "500", "-o", str(imu),
+                     "--truth", str(truth), "--mag", "--mag-output", str(mag), "--mag-rate", "500",
+                     "--seed", "2"]) == 0
+    return imu, truth, mag
+
+
+def test_replay_with_the_magnetometer_is_the_binding_nine_axis_run(tmp_path) -> None:
+    """imuq replay of an IMU CSV with mx,my,mz gives the Q16 quaternions of heading.Filter9.run_si bit for bit, says
+    heading=magnetometer, and a separate file with the same samples gives the same estimate."""
+    from clirun import imuq as run
+    from imuq._native import heading
+    from imuq.replay import dt_from_t_us
+    imu, truth, mag = _sim_files(tmp_path)
+    r = run("replay", str(imu), "-o", str(tmp_path / "e9.csv"))
+    assert r.returncode == 0, r.stderr
+    assert "9-axis: 10000 magnetometer samples used" in r.stderr
+    est = csvio.read_quat_csv(tmp_path / "e9.csv")
+    assert nine_axis(est.comments)
+    cols, _ = csvio.read_columns(imu, csvio.IMU_COLUMNS + magin.MAG_COLUMNS)
+    t_us = np.rint(cols["t"] * 1e6).astype(np.int64)
+    q, _, hflags = heading.Filter9("q16").run_si(np.column_stack([cols[c] for c in ("gx", "gy", "gz")]),
+                                                 np.column_stack([cols[c] for c in ("ax", "ay", "az")]),
+                                                 dt_from_t_us(t_us),
+                                                 np.column_stack([cols[c] for c in magin.MAG_COLUMNS]))
+    assert np.array_equal(np.rint(est.q * 65536).astype(np.int64), q.astype(np.int64))
+    assert np.any(hflags & heading.FLAG["VALID"])  # the drone turns: the field is accepted
+    # a separate file (its own noise stream) is fused too
+    r = run("replay", str(imu), "--no-mag", "--mag", str(mag), "-o", str(tmp_path / "e9f.csv"))
+    assert r.returncode == 0 and nine_axis(csvio.read_quat_csv(tmp_path / "e9f.csv").comments), r.stderr
+    # the columns' own samples from a separate file at the IMU's times: the same estimate
+    same = tmp_path / "same.csv"
+    same.write_text("t,mx,my,mz\n" + "".join(f"{t!r},{x!r},{y!r},{z!r}\n" for t, x, y, z in
+                                             zip(cols["t"].tolist(), cols["mx"].tolist(), cols["my"].tolist(),
+                                                 cols["mz"].tolist())))
+    r = run("replay", str(imu), "--no-mag", "--mag", str(same), "-o", str(tmp_path / "e9s.csv"))
+    assert r.returncode == 0, r.stderr
+    assert np.array_equal(csvio.read_quat_csv(tmp_path / "e9s.csv").q, est.q)
+    # 6-axis with --no-mag: not marked, and the heading is the 6-axis filter's
+    r = run("replay", str(imu), "--no-mag", "-o", str(tmp_path / "e6.csv"))
+    assert r.returncode == 0 and not nine_axis(csvio.read_quat_csv(tmp_path / "e6.csv").comments)
+    # columns and a file at once: one line
+    r = run("replay", str(imu), "--mag", str(mag), "-o", str(tmp_path / "x.csv"))
+    assert "add --no-mag" in one_line_error(r) and not (tmp_path / "x.csv").exists()
+
+
+def test_replay_counts_unusable_magnetometer_values(tmp_path) -> None:
+    from clirun import imuq as run
+    imu, truth, mag = _sim_files(tmp_path, 4.0)
+    lines = imu.read_text().splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("t,"))
+    for k in (5, 6, 7):  # empty fields: no magnetometer on those rows
+        p = lines[head + k].split(",")
+        lines[head + k] = ",".join(p[:7] + ["", "", ""])
+    p = lines[head + 9].split(",")
+    lines[head + 9] = ",".join(p[:7] + ["nan", p[8], p[9]])
+    imu.write_text("\n".join(lines) + "\n")
+    r = run("replay", str(imu), "-o", str(tmp_path / "e.csv"))
+    assert r.returncode == 0, r.stderr
+    assert "1996 magnetometer samples used, 4 unusable" in r.stderr
+    assert "# magnetometer: 1996 magnetometer samples used, 4 unusable" in (tmp_path / "e.csv").read_text()
+    assert len(csvio.read_quat_csv(tmp_path / "e.csv")) == 2000
+    # a separate file at its own rate: superseded and after-the-end samples counted too
+    m = tmp_path / "m.csv"
+    m.write_text("t,mx,my,mz\n0.0001,1,2,3\n0.0002,1,2,3\n0.0031,,,\n0.01,nan,1,1\n99,1,1,1\n")
+    r = run("replay", str(imu), "--no-mag", "--mag", str(m), "-o", str(tmp_path / "f.csv"))
+    assert r.returncode == 0, r.stderr
+    assert ("1 magnetometer samples used, 2 unusable (nan, inf, empty or zero), skipped, 1 superseded by a later "
+            "one before the same IMU sample, 1 after the last IMU sample") in r.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,mx,my,mz\n0,1,2,x\n")
+    assert f"{bad}:2:" in one_line_error(run("replay", str(imu), "--no-mag", "--mag", str(bad), "-o",
+                                              str(tmp_path / "g.csv")))
+    assert not (tmp_path / "g.csv").exists()

@@ -44,7 +44,7 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     p.add_argument("--mag", type=Path, default=None, metavar="FILE",
                    help="magnetometer CSV t,mx,my,mz (uT, body axes) to fuse (9-axis)")
     p.add_argument("--no-mag", action="store_true",
-                   help="ignore the IMU CSV's mx,my,mz columns (6-axis estimate)")
+                   help="ignore the IMU CSV's mx,my,mz columns (a 6-axis estimate, or --mag FILE's instead)")
     p.add_argument("--topic", default=None,
                    help="MCAP: the sensor_msgs/msg/Imu topic to replay (default: the only one)")
     add_force(p)
@@ -57,8 +57,6 @@ def run(args: argparse.Namespace) -> int:
     from ..replay import ReplayError, is_raw_log, replay_file, replay_raw_log
     from ..magnetometer import MagCounts
     check_outputs([args.output], [args.input, args.mag], args.force)
-    if args.mag is not None and args.no_mag:
-        raise CliError("--mag and --no-mag contradict each other")
     if args.mag is not None and args.mag.is_dir():
         raise CliError(f"{args.mag} is a directory, not a magnetometer CSV")
     if args.input.is_dir():
