@@ -167,3 +167,27 @@ def fit(m_raw: F64, min_coverage: float = MIN_COVERAGE) -> MagCalibration:
         raise MagcalError(f"the recording covers {100 * cov:.0f}% of the sphere's directions (at least "
                           f"{100 * min_coverage:.0f}% needed): turn the sensor through more orientations")
     return out
+
+
+def load(path: "os.PathLike[str] | str") -> MagCalibration:
+    """A calibration JSON written by `imuq magcal` (offset_ut, matrix); MagcalError (one line) if it is not one."""
+    import os
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8") as f:
+            d = json.load(f)
+    except OSError as exc:
+        raise MagcalError(f"{name}: cannot read: {exc.strerror or exc}") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise MagcalError(f"{name}: not a JSON file: {exc}") from None
+    try:
+        off = np.asarray(d["offset_ut"], np.float64)
+        mat = np.asarray(d["matrix"], np.float64)
+    except (KeyError, TypeError, ValueError):
+        raise MagcalError(f"{name}: not an imuq magcal file (it needs offset_ut [3] and matrix [3][3])") from None
+    if off.shape != (3,) or mat.shape != (3, 3) or not (np.all(np.isfinite(off)) and np.all(np.isfinite(mat))):
+        raise MagcalError(f"{name}: offset_ut must be 3 finite numbers and matrix 3x3 finite numbers")
+    if abs(float(np.linalg.det(mat))) < 1e-9:
+        raise MagcalError(f"{name}: the matrix is singular: no calibration")
+    return MagCalibration(off, mat, float(d.get("field_ut", 0.0)), float(d.get("residual_rms_ut", 0.0)),
+                          float(d.get("coverage", 0.0)), int(d.get("samples", 0)))

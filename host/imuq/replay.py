@@ -169,14 +169,16 @@ class EstimateStream9:
 def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "ahrs", gyro_range_dps: int = 2000,
                 accel_range_g: int = 16, progress: Optional[Callable[[int, int], None]] = None,
                 frame: str = "enu", quantize: bool = False, mag: Optional[PathLike] = None,
-                mag_counts: Optional[magin.MagCounts] = None, use_mag: bool = True) -> int:
+                mag_counts: Optional[magin.MagCounts] = None, use_mag: bool = True,
+                magcal: Optional[PathLike] = None) -> int:
     """imu.csv (or .csv.gz) -> est.csv (quaternions in the frame convention `frame`, imuq.convention), in blocks
     (memory does not grow with the file); returns the number of rows. Raises ReplayError (no output written) on
     bad input: the message names the line. An 'imuq log --raw' file gives its SI columns, with a fresh filter after
     each device reset. A magnetometer -- mx,my,mz columns of the IMU CSV (header t,gx,gy,gz,ax,ay,az,mx,my,mz; an
     empty field: no sample on that row) or the file `mag` (t,mx,my,mz) -- gives the 9-axis estimate (mode ahrs, not
     quantize; use_mag=False ignores the columns, not the file); what became of its samples is added to
-    mag_counts."""
+    mag_counts. magcal: an `imuq magcal` JSON applied to every magnetometer sample first, m = M (m_raw - offset)
+    (in float64 here: the SI path; the firmware applies the same in C, imuq_magcal_apply_*)."""
     raw_log = is_raw_log(src)
     try:
         has_cols = not raw_log and magin.header_has_mag(csvio.leading_lines(src, max_lines=10000)[1])
@@ -192,13 +194,23 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
         raise ReplayError(f"{src} has mx,my,mz columns and a magnetometer file is given too: add --no-mag to "
                           f"fuse the file's instead of the columns")
     counts = mag_counts if mag_counts is not None else magin.MagCounts()
+    cal = None
+    if magcal is not None:
+        from .magcal import MagcalError, load
+        if not nine:
+            raise ReplayError("--magcal needs a magnetometer (mx,my,mz columns or --mag FILE)")
+        try:
+            cal = load(magcal)
+        except MagcalError as exc:
+            raise ReplayError(str(exc)) from None
     cols = csvio.IMU_COLUMNS + (magin.MAG_COLUMNS if has_cols else ())
     reader = csvio.TableReader(src, cols, exact=not raw_log, progress=progress,
                                allow_time_resets=_RESET if raw_log else None,
                                empty_nan=magin.MAG_COLUMNS if has_cols else ())
     comments = [f"imuq replay: arith={arith} mode={mode} gyro_range={gyro_range_dps}dps "
                 f"accel_range={accel_range_g}g" + (" quantized" if quantize and arith == "q16" else "")
-                + (f" {_nine_comment(src, mag)}" if nine else ""),
+                + (f" {_nine_comment(src, mag)}" if nine else "")
+                + (f" magcal={Path(magcal).name}" if magcal is not None else ""),
                 convention.comment(frame)]
     est: Union[EstimateStream, EstimateStream9]
     est = EstimateStream9(arith, gyro_range_dps, accel_range_g) if nine else \
@@ -228,6 +240,8 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
                         m, ok = matcher.match(t_us)
                     else:
                         m, ok = magin.in_row(np.column_stack([c[k] for k in magin.MAG_COLUMNS]), counts)
+                    if cal is not None:
+                        m = np.where(ok[:, None], cal.apply(m), 0.0)
                     q = est.run(t_us, gyro, accel, m, ok)
                 else:
                     q = est.run(t_us, gyro, accel)

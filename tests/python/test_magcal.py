@@ -107,3 +107,30 @@ def test_cli_refuses_a_flat_recording_in_one_line(tmp_path) -> None:
     imu = tmp_path / "imu.csv"
     imu.write_text("t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n")
     assert "'mx'" in one_line_error(imuq("magcal", str(imu), "-o", str(tmp_path / "c.json")))
+
+
+def test_sim_magcal_replay_eval_end_to_end(tmp_path) -> None:
+    """A magnetometer with hard iron (imuq sim), calibrated by imuq magcal, fused by imuq replay --magcal: the
+    offset is found and the 9-axis error falls well below the uncalibrated one's."""
+    p = {k: str(tmp_path / f"{k}.csv") for k in ("imu", "truth", "mag", "raw9", "cal9")}
+    r = imuq("sim", "--profile", "drone", "--duration", "40", "--rate", "500", "-o", p["imu"], "--truth", p["truth"],
+             "--mag-output", p["mag"], "--mag-rate", "100", "--mag-hard-iron", "12,-30,8", "--seed", "3")
+    assert r.returncode == 0, r.stderr
+    cal = str(tmp_path / "cal.json")
+    assert imuq("magcal", p["mag"], "-o", cal).returncode == 0
+    assert np.max(np.abs(np.array(json.loads(open(cal).read())["offset_ut"]) - [12, -30, 8])) < 0.5
+    for out, extra in (("raw9", []), ("cal9", ["--magcal", cal])):
+        r = imuq("replay", p["imu"], "--mag", p["mag"], *extra, "-o", p[out])
+        assert r.returncode == 0, r.stderr
+    err = {}
+    for out in ("raw9", "cal9"):
+        r = imuq("eval", p[out], p["truth"], "--json")
+        m = json.loads(r.stdout)
+        assert m["nine_axis"] == 1.0
+        err[out] = m["unaligned_rms_deg"]
+    assert err["cal9"] < 6.0 and err["cal9"] < err["raw9"] / 3, err
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"offset_ut": [1, 2]}')
+    line = one_line_error(imuq("replay", p["imu"], "--mag", p["mag"], "--magcal", str(bad), "-o",
+                               str(tmp_path / "x.csv")))
+    assert "offset_ut must be 3" in line and not (tmp_path / "x.csv").exists()

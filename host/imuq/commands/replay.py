@@ -43,6 +43,8 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                    help="q16: round the samples to the sensor counts of the ranges first (saturating)")
     p.add_argument("--mag", type=Path, default=None, metavar="FILE",
                    help="magnetometer CSV t,mx,my,mz (uT, body axes) to fuse (9-axis)")
+    p.add_argument("--magcal", type=Path, default=None, metavar="JSON",
+                   help="an imuq magcal calibration applied to the magnetometer first (m = M (m_raw - offset))")
     p.add_argument("--no-mag", action="store_true",
                    help="ignore the IMU CSV's mx,my,mz columns (a 6-axis estimate, or --mag FILE's instead)")
     p.add_argument("--topic", default=None,
@@ -56,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import progress
     from ..replay import ReplayError, is_raw_log, replay_file, replay_raw_log
     from ..magnetometer import MagCounts
-    check_outputs([args.output], [args.input, args.mag], args.force)
+    check_outputs([args.output], [args.input, args.mag, args.magcal], args.force)
     if args.mag is not None and args.mag.is_dir():
         raise CliError(f"{args.mag} is a directory, not a magnetometer CSV")
     if args.input.is_dir():
@@ -69,14 +71,15 @@ def run(args: argparse.Namespace) -> int:
     counts = MagCounts()
     try:
         with progress.bar(f"replay {args.input.name}") as update:
-            if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs" and args.mag is None:
+            if is_raw_log(args.input) and args.arith == "q16" and args.mode == "ahrs" and args.mag is None \
+                    and args.magcal is None:
                 n, boots, notes = replay_raw_log(args.input, args.output, progress=update,
                                                      frame=args.frame)
             else:
                 n, boots, notes = replay_file(args.input, args.output, args.arith, args.mode, args.gyro_range,
                                               args.accel_range, progress=update, frame=args.frame,
                                               quantize=args.quantize, mag=args.mag, mag_counts=counts,
-                                              use_mag=not args.no_mag), 0, None
+                                              use_mag=not args.no_mag, magcal=args.magcal), 0, None
     except ReplayError as exc:
         raise CliError(str(exc)) from None
     except OutputError as exc:
