@@ -130,7 +130,7 @@ def test_sim_magcal_replay_eval_end_to_end(tmp_path) -> None:
         err[out] = m["unaligned_rms_deg"]
     assert err["cal9"] < 6.0 and err["cal9"] < err["raw9"] / 3, err
     bad = tmp_path / "bad.json"
-    bad.write_text('{"offset_ut": [1, 2]}')
+    bad.write_text('{"offset_ut": [1, 2], "matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}')
     line = one_line_error(imuq("replay", p["imu"], "--mag", p["mag"], "--magcal", str(bad), "-o",
                                str(tmp_path / "x.csv")))
     assert "offset_ut must be 3" in line and not (tmp_path / "x.csv").exists()
