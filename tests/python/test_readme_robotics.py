@@ -49,3 +49,14 @@ def test_readme_ros2_block_runs(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     assert "imuq convert: 10000 samples -> imu.mcap" in r.stdout
     assert "inclination RMS" in r.stdout
+
+
+def test_readme_magnetometer_block_runs(tmp_path: Path) -> None:
+    """README "Magnetometer: 9-axis and calibration": sim with a hard iron, magcal, 9-axis replay, eval, plot."""
+    r = run_block("Magnetometer: 9-axis and calibration (imuq magcal)", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "residual RMS" in r.stdout and "9-axis estimate" in r.stdout
+    total = float(r.stdout.split("total RMS")[1].split("deg")[0])
+    assert total < 6.0, r.stdout
+    for f in ("magcal.json", "est9.csv", "est9.png"):
+        assert (tmp_path / "repo" / f).stat().st_size > 500
