@@ -184,12 +184,13 @@ def replay_file(src: PathLike, dst: PathLike, arith: str = "q16", mode: str = "a
         has_cols = not raw_log and magin.header_has_mag(csvio.leading_lines(src, max_lines=10000)[1])
     except csvio.CsvFormatError as exc:
         raise ReplayError(str(exc)) from None
-    use_cols = has_cols and use_mag
+    use_cols = has_cols and use_mag and mode == "ahrs"  # the gyro integrator reads the gyro alone
     nine = use_cols or mag is not None
     if nine and mode != "ahrs":
-        raise ReplayError("a magnetometer needs --mode ahrs (the gyro integrator has no heading correction)")
+        raise ReplayError("a magnetometer file needs --mode ahrs (the gyro integrator has no heading correction)")
     if nine and quantize and arith == "q16":
-        raise ReplayError("--quantize with a magnetometer is not supported: the 9-axis replay takes the SI samples")
+        raise ReplayError("--quantize with a magnetometer is not supported (the 9-axis replay takes the SI "
+                          "samples): add --no-mag for the 6-axis quantized replay")
     if use_cols and mag is not None:
         raise ReplayError(f"{src} has mx,my,mz columns and a magnetometer file is given too: add --no-mag to "
                           f"fuse the file's instead of the columns")

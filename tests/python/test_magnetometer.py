@@ -240,3 +240,17 @@ def test_replay_counts_unusable_magnetometer_values(tmp_path) -> None:
     assert f"{bad}:2:" in one_line_error(run("replay", str(imu), "--no-mag", "--mag", str(bad), "-o",
                                               str(tmp_path / "g.csv")))
     assert not (tmp_path / "g.csv").exists()
+
+
+def test_replay_modes_with_magnetometer_columns(tmp_path) -> None:
+    from clirun import imuq as run
+    from imuq import cli
+    imu = tmp_path / "imu.csv"
+    assert cli.main(["sim", "--profile", "static", "--duration", "1", "--rate", "200", "-o", str(imu), "--mag"]) == 0
+    # the gyro integrator reads the gyro alone: the columns are no obstacle
+    r = run("replay", str(imu), "--mode", "gyro", "-o", str(tmp_path / "g.csv"))
+    assert r.returncode == 0 and not nine_axis(csvio.read_quat_csv(tmp_path / "g.csv").comments)
+    assert "add --no-mag" in one_line_error(run("replay", str(imu), "--quantize", "-o", str(tmp_path / "q.csv")))
+    assert run("replay", str(imu), "--quantize", "--no-mag", "-o", str(tmp_path / "q.csv")).returncode == 0
+    assert "--mode ahrs" in one_line_error(run("replay", str(imu), "--no-mag", "--mode", "gyro", "--mag", str(imu),
+                                               "-o", str(tmp_path / "h.csv")))
