@@ -560,10 +560,11 @@ def read_csv(path: PathLike) -> Dict[str, np.ndarray]:
 
 def series_from_file(path: PathLike, truth_path: Optional[PathLike] = None,
                      progress: Optional[Callable[[int, int], None]] = None,
-                     truth_label: str = "truth", mag_path: Optional[PathLike] = None) -> FlightSeries:
+                     truth_label: str = "truth", mag_path: Optional[PathLike] = None,
+                     magcal: Optional[PathLike] = None) -> FlightSeries:
     """The FlightSeries of a log or replay output read block by block (and of its truth file; with mag_path, a
     t,mx,my,mz file or an IMU CSV with those columns: each magnetometer sample seen through the estimate at the
-    first record at or after its time)."""
+    first record at or after its time; magcal: an `imuq magcal` JSON applied to it first)."""
     from .eval import nine_axis
     from .magnetometer import read_mag_file
     s = FlightSeries(truth_label=truth_label)
@@ -571,6 +572,12 @@ def series_from_file(path: PathLike, truth_path: Optional[PathLike] = None,
     try:
         s.nine = nine_axis(csvio.leading_comments(path))
         mt, mm = read_mag_file(mag_path) if mag_path is not None else (None, None)
+        if magcal is not None and mm is not None:
+            from .magcal import MagcalError, load
+            try:
+                mm = load(magcal).apply(mm)
+            except MagcalError as exc:
+                raise CliError(str(exc)) from None
         reader = csvio.TableReader(path, ("t",) + QUAT, exact=False, allow_time_resets=RESET, progress=progress)
         with reader.items() as items:
             for item in items:
@@ -678,13 +685,16 @@ def draw(s: FlightSeries, title: str = "imuq flight") -> Figure:
         if s.errors.n:
             m = error_figures(s.errors)
             curve(ax, "err_incl", "inclination", color="tab:blue")
-            al, at = Envelope(), TimeAxis()  # the heading-aligned error needs the offset: a pass over the errors
-            for tb, a in s.errors.aligned_blocks(math.radians(m["heading_offset_deg"])):
-                al.add(np.degrees(a))
-                at.add(tb)
-            i, v = al.points()
-            ax.plot(at.at(i), v, lw=1, color="tab:red", label="total, heading-aligned")
-            curve(ax, "err_unaligned", "total, unaligned", color="tab:gray", alpha=0.6)
+            if s.nine:  # a 9-axis estimate is scored with no heading alignment: the unaligned total is the figure
+                curve(ax, "err_unaligned", "total (9-axis: no heading alignment)", color="tab:red")
+            else:
+                al, at = Envelope(), TimeAxis()  # the heading-aligned error needs the offset: a pass over the errors
+                for tb, a in s.errors.aligned_blocks(math.radians(m["heading_offset_deg"])):
+                    al.add(np.degrees(a))
+                    at.add(tb)
+                i, v = al.points()
+                ax.plot(at.at(i), v, lw=1, color="tab:red", label="total, heading-aligned")
+                curve(ax, "err_unaligned", "total, unaligned", color="tab:gray", alpha=0.6)
             if "err_heading" in s.curves:
                 curve(ax, "err_heading", "heading (signed)", color="tab:green", alpha=0.8)
             ax.set_title(("error vs truth: " + error_summary(m, s.nine)) if s.truth_label == "truth" else
@@ -768,10 +778,11 @@ def check_image_path(path: PathLike) -> str:
 
 def save_plot(log_path: PathLike, out_path: PathLike, truth_path: Optional[PathLike] = None, dpi: int = 100,
               progress: Optional[Callable[[int, int], None]] = None, truth_label: str = "truth",
-              title: Optional[str] = None, mag_path: Optional[PathLike] = None) -> Figure:
+              title: Optional[str] = None, mag_path: Optional[PathLike] = None,
+              magcal: Optional[PathLike] = None) -> Figure:
     """log (and truth) read block by block -> image file, written to a temporary file renamed into place."""
     fmt = check_image_path(out_path)
-    s = series_from_file(log_path, truth_path, progress, truth_label, mag_path)
+    s = series_from_file(log_path, truth_path, progress, truth_label, mag_path, magcal)
     fig = draw(s, title=title or f"imuq flight: {Path(log_path).name}")
     try:
         Path(out_path).parent.mkdir(parents=True, exist_ok=True)

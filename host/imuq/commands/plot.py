@@ -26,6 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "autopilot's own estimate, as the reference")
     p.add_argument("--mag", type=Path, default=None, metavar="FILE",
                    help="magnetometer CSV (t,mx,my,mz uT, or an IMU CSV with those columns) to plot beside")
+    p.add_argument("--magcal", type=Path, default=None, metavar="JSON",
+                   help="an imuq magcal calibration applied to --mag's samples first")
     p.add_argument("--dpi", type=integer("--dpi", 20, 400), default=100, help="resolution (20..400, default 100)")
     add_force(p)
     p.set_defaults(func=run)
@@ -35,7 +37,9 @@ def run(args: argparse.Namespace) -> int:
     from .. import progress
     from ..plot import check_image_path, save_plot
     check_image_path(args.output)
-    check_outputs([args.output], [args.csv, args.truth, args.mag], args.force)
+    check_outputs([args.output], [args.csv, args.truth, args.mag, args.magcal], args.force)
+    if args.magcal is not None and args.mag is None:
+        raise CliError("--magcal goes with --mag FILE")
     for path in (args.csv, args.truth, args.mag):
         if path is not None and path.is_dir():
             raise CliError(f"{path} is a directory, not a CSV file")
@@ -45,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
             _plot_ulog(args)
         else:
             with progress.bar(f"plot {args.csv.name}") as update:
-                save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update, mag_path=args.mag)
+                save_plot(args.csv, args.output, args.truth, dpi=args.dpi, progress=update, mag_path=args.mag,
+                          magcal=args.magcal)
     except OutputError as exc:
         raise write_error(exc) from None
     print(f"imuq plot: wrote {args.output}")
