@@ -10,7 +10,9 @@ Fit (numpy and scipy, no hand-written solver):
 2. geometric: scipy.optimize.least_squares (soft-L1 loss: a few wild samples do not pull the fit) over offset
    and the 6 entries of a symmetric S, residual |S (m_raw - offset)| - 1, from the algebraic solution;
    M = r S with r = det(S)^(-1/3): the sphere's radius is the geometric mean of the ellipsoid's semi-axes, so the
-   calibrated field keeps the recording's scale in uT.
+   calibrated field keeps the recording's scale in uT. Then up to OUTLIER_ROUNDS refits without the samples whose
+   residual is beyond OUTLIER_SIGMAS robust sigmas (1.4826 MAD): a disturbance during the recording (a magnet or
+   steel nearby) is left out and counted.
 The residual reported is the RMS of |m_cal| - r (uT). Coverage: the fraction of COVERAGE_BINS equal-area cells on
 the sphere (the Voronoi cells of a Fibonacci lattice) that the calibrated directions hit; a recording below the
 minimum coverage (default MIN_COVERAGE) is refused: it has not turned the sensor through enough of the sphere for
@@ -30,6 +32,8 @@ F64 = NDArray[np.float64]
 COVERAGE_BINS = 100
 MIN_COVERAGE = 0.4      # of the COVERAGE_BINS cells (a turn about one axis covers about 0.15)
 MIN_SAMPLES = 30
+OUTLIER_ROUNDS = 3      # refits without the samples beyond OUTLIER_SIGMAS robust sigmas of the residual
+OUTLIER_SIGMAS = 4.0
 Q16_ONE = 65536
 
 
@@ -47,6 +51,7 @@ class MagCalibration:
     residual_rms_ut: float
     coverage: float
     samples: int
+    outliers: int = 0   # samples left out as off the ellipsoid (a disturbance during the recording)
 
     def apply(self, m_raw: F64) -> F64:
         """Calibrated samples (n, 3) uT."""
@@ -70,6 +75,7 @@ class MagCalibration:
             "residual_rms_ut": self.residual_rms_ut,
             "coverage": self.coverage,
             "samples": self.samples,
+            "outlier_samples": self.outliers,
             "unusable_samples": unusable,
             "q16": self.q16(),
         }
@@ -151,18 +157,30 @@ def fit(m_raw: F64, min_coverage: float = MIN_COVERAGE) -> MagCalibration:
         return np.linalg.norm((m - p[:3]) @ _sym(p[3:]).T, axis=1) - 1.0
 
     f_scale = 0.05  # residuals beyond 5% of the radius count less (soft L1)
-    r = least_squares(resid, p0 * np.concatenate([np.ones(3), np.full(6, scale)]), loss="soft_l1",
-                      f_scale=f_scale, method="trf", x_scale="jac", max_nfev=200)
-    off, s = r.x[:3], _sym(r.x[3:])
+    x = p0 * np.concatenate([np.ones(3), np.full(6, scale)])
+    keep = np.ones(len(m), bool)
+    for _ in range(OUTLIER_ROUNDS + 1):
+        mk = m[keep]
+        r = least_squares(lambda p: np.linalg.norm((mk - p[:3]) @ _sym(p[3:]).T, axis=1) - 1.0, x,
+                          loss="soft_l1", f_scale=f_scale, method="trf", x_scale="jac", max_nfev=200)
+        x = r.x
+        res_all = resid(x)
+        mad = 1.4826 * float(np.median(np.abs(res_all[keep] - np.median(res_all[keep]))))
+        new = np.abs(res_all) <= max(OUTLIER_SIGMAS * mad, 0.005)  # a disturbance: far off the ellipsoid
+        if np.array_equal(new, keep) or np.count_nonzero(new) < MIN_SAMPLES:
+            break
+        keep = new
+    off, s = x[:3], _sym(x[3:])
     ev = np.linalg.eigvalsh(s)
     if not np.all(ev > 0):
         raise MagcalError("the fit did not converge to an ellipsoid: turn the sensor through all orientations")
     radius = float(np.prod(ev)) ** (-1.0 / 3.0)
     matrix = radius * s
     cal = (m - off) @ matrix.T
-    res = float(np.sqrt(np.mean((np.linalg.norm(cal, axis=1) - radius) ** 2)))
-    cov = coverage(cal)
-    out = MagCalibration(off, matrix, radius, res, cov, len(m))
+    res = float(np.sqrt(np.mean((np.linalg.norm(cal[keep], axis=1) - radius) ** 2)))
+    cov = coverage(cal[keep])
+    out = MagCalibration(off, matrix, radius, res, cov, int(np.count_nonzero(keep)),
+                         outliers=int(np.count_nonzero(~keep)))
     if cov < min_coverage:
         raise MagcalError(f"the recording covers {100 * cov:.0f}% of the sphere's directions (at least "
                           f"{100 * min_coverage:.0f}% needed): turn the sensor through more orientations")

@@ -134,3 +134,17 @@ def test_sim_magcal_replay_eval_end_to_end(tmp_path) -> None:
     line = one_line_error(imuq("replay", p["imu"], "--mag", p["mag"], "--magcal", str(bad), "-o",
                                str(tmp_path / "x.csv")))
     assert "offset_ut must be 3" in line and not (tmp_path / "x.csv").exists()
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**31))
+def test_a_disturbance_during_the_recording_is_left_out(seed: int) -> None:
+    raw, offset, soft, _ = _recording(seed, 2000, 0.3)
+    rng = np.random.default_rng(seed)
+    k0 = int(rng.integers(0, 1800))
+    push = rng.normal(size=3)
+    raw[k0:k0 + 200] += 20.0 * push / np.linalg.norm(push)  # a magnet nearby for 10 % of the recording
+    cal = magcal.fit(raw)
+    assert np.max(np.abs(cal.offset - offset)) < 0.5
+    assert 150 <= cal.outliers <= 260 and cal.samples == 2000 - cal.outliers
+    assert cal.residual_rms_ut < 0.6

@@ -57,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
     norms = np.linalg.norm(m, axis=1)
     print(f"samples            {cal.samples}" + (f" ({unusable} unusable: nan, empty or zero, skipped)"
                                                  if unusable else ""))
+    if cal.outliers:
+        print(f"outliers           {cal.outliers} samples off the ellipsoid (a disturbance?), left out of the fit")
     print(f"field              {cal.field_ut:.3f} uT (the calibrated sphere's radius)")
     print(f"residual RMS       {cal.residual_rms_ut:.3f} uT (|m_cal| - field; uncalibrated |m| spread "
           f"{float(np.std(norms)):.3f} uT)")
