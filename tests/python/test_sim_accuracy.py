@@ -50,9 +50,9 @@ NOT_MET_9 = {
             "exceeds new_field_rate_mdps (20 deg/s) for 5 s; this profile turns slower, so heading stays the "
             "6-axis filter's (with new_field_rate_mdps 0: 3.9 deg)",
     "coning": "imuq 30.2 deg, VQF 14.9: as slow (the low-passed rate of coning is small); with "
-              "new_field_rate_mdps 0: 9.3 deg",
-    "drift": "imuq 112 deg, VQF 8.9: as slow (0.5 deg/s); with new_field_rate_mdps 0: 4.6 deg",
-    "drone": "imuq 8.44 deg, VQF 8.23: the field is accepted (12 s), then the heading lags the gyro's vertical "
+              "new_field_rate_mdps 0: 9.4 deg",
+    "drift": "imuq 112 deg, VQF 8.9: as slow (0.5 deg/s); with new_field_rate_mdps 0: 4.7 deg",
+    "drone": "imuq 8.45 deg, VQF 8.23: the field is accepted (12 s), then the heading lags the gyro's vertical "
              "bias (0.5 deg/s 1 sigma in the sensor model) by tau_mag 9 s",
 }
 
