@@ -125,6 +125,29 @@ static void phase_learn(imuq_heading_f32_t *h, unsigned act, float psi, uint32_t
     }
 }
 
+/* cos and sin of a half step |a| <= pi / 2 (k <= 1, |dis| <= pi) by their Taylor series in nested form, to the
+ * terms a^12 / a^11 (the first omitted term < 6e-9 at pi / 2, below float's rounding): no libm call (newlib's
+ * cosf/sinf cost ~100 instructions each and use double instructions on a double-precision FPU) */
+static float cos_half(float a2)
+{
+    const float c5 = 1.0f - a2 * (1.0f / 132.0f);
+    const float c4 = 1.0f - a2 * (1.0f / 90.0f) * c5;
+    const float c3 = 1.0f - a2 * (1.0f / 56.0f) * c4;
+    const float c2 = 1.0f - a2 * (1.0f / 30.0f) * c3;
+    const float c1 = 1.0f - a2 * (1.0f / 12.0f) * c2;
+    return 1.0f - a2 * 0.5f * c1;
+}
+
+/* sin(a) / a for |a| <= pi / 2, as cos_half */
+static float sin_half_over(float a2)
+{
+    const float s4 = 1.0f - a2 * (1.0f / 110.0f);
+    const float s3 = 1.0f - a2 * (1.0f / 72.0f) * s4;
+    const float s2 = 1.0f - a2 * (1.0f / 42.0f) * s3;
+    const float s1 = 1.0f - a2 * (1.0f / 20.0f) * s2;
+    return 1.0f - a2 * (1.0f / 6.0f) * s1;
+}
+
 /* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
 static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_t *fl)
 {
@@ -136,7 +159,8 @@ static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_
         h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
     }
     if (k > 0.0f) {
-        const float a = 0.5f * k * dis, ca = cosf(a), sa = sinf(a);
+        const float a = 0.5f * k * dis, a2 = a * a;
+        const float ca = cos_half(a2), sa = a * sin_half_over(a2);
         float c = h->cs[0] * ca - h->cs[1] * sa, s = h->cs[1] * ca + h->cs[0] * sa;
         const float n = 1.5f - 0.5f * (c * c + s * s); /* one Newton step to |cs| = 1 */
         h->cs[0] = c * n;

@@ -46,13 +46,7 @@ def test_six_axis_inclination_no_worse_than_vqf(profile: str) -> None:
 
 
 NOT_MET_9 = {
-    "slow": "imuq 12.1 deg, VQF 7.1: the heading module accepts the first field only while the low-passed rate "
-            "exceeds new_field_rate_mdps (20 deg/s) for 5 s; this profile turns slower, so heading stays the "
-            "6-axis filter's (with new_field_rate_mdps 0: 3.9 deg)",
-    "coning": "imuq 30.2 deg, VQF 14.9: as slow (the low-passed rate of coning is small); with "
-              "new_field_rate_mdps 0: 9.4 deg",
-    "drift": "imuq 112 deg, VQF 8.9: as slow (0.5 deg/s); with new_field_rate_mdps 0: 4.7 deg",
-    "drone": "imuq 8.45 deg, VQF 8.23: the field is accepted (12 s), then the heading lags the gyro's vertical "
+    "drone": "imuq 8.45 deg, VQF 8.23: the field is accepted at once, then the heading lags the gyro's vertical "
              "bias (0.5 deg/s 1 sigma in the sensor model) by tau_mag 9 s",
 }
 
