@@ -159,6 +159,26 @@ static void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
  * deviation from the rest low-passes (inclination block); R_gyr and R_gyr diag(u) (estimator block). */
+#if IMUQ_F32_SOFT
+/* without an FPU every operation is a call: the loops (the same operations in the same order, so the same
+ * results) are as fast as written-out sums and a fraction of their code (the Uno sketch must fit 32 KB) */
+static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
+                             const float u[3])
+{
+    float rg[9];
+    int i, j;
+    rot_f32(f->gyr.q, rg);
+    for (i = 0; i < 3; i++) f->g_sum[i] += g[i];
+    if (accel_ok) for (i = 0; i < 3; i++) f->a_sum[i] += a[i];
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            f->gsum[3 * i + j] += rg[3 * i + j];
+            f->usum[3 * i + j] += rg[3 * i + j] * u[j];
+        }
+        if (accel_ok) f->ai_sum[i] += rg[3 * i] * a[0] + rg[3 * i + 1] * a[1] + rg[3 * i + 2] * a[2];
+    }
+}
+#else
 /* one row i of R_gyr (r0 r1 r2) into the sums; written out, row by row (-Os keeps loops, and their index
  * arithmetic costs as much as the sums) */
 #define ACC_ROW(i, r0, r1, r2) do { \
@@ -178,6 +198,7 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
     ACC_ROW(2, 2.0f * (x * z - w * y), 2.0f * (y * z + w * x), 1.0f - 2.0f * (x * x + y * y));
 }
 #undef ACC_ROW
+#endif
 
 /* Rest (per inclination block): the low-passes follow the block's means (first order, rest_filter_us), the
  * mean squares the squared deviation of the block's mean from them (motion of frequencies above the block rate

@@ -20,6 +20,14 @@ static inline float imuq_sqrtf(float x)
 #define IMUQ_SQRTF sqrtf
 #endif
 
+/* 1 where floating point is done in software (AVR, Cortex-M0, any ARM soft-float build): code size over
+ * written-out sums there */
+#if defined(__AVR__) || defined(__SOFTFP__)
+#define IMUQ_F32_SOFT 1
+#else
+#define IMUQ_F32_SOFT 0
+#endif
+
 /* fabsf: the builtin is one VABS (or a bit clear); -ffreestanding (-fno-builtin) would make it a libm call */
 #if defined(__GNUC__)
 #define IMUQ_FABSF __builtin_fabsf

@@ -19,6 +19,7 @@ void imuq_heading_init_f32(imuq_heading_f32_t *h, const imuq_heading_settings_t 
     h->r_cur = inv_tau(s.current_tau_us);
     h->r_ref = inv_tau(s.ref_tau_us);
     h->delta = 0.0f;
+    h->bv[0] = h->bv[1] = h->bv[2] = 0.0f;
     h->turn = (float)s.new_field_rate_mdps * DEG_MILLI_TO_RAD;
     h->cs[0] = 1.0f;
     h->cs[1] = 0.0f;
@@ -148,8 +149,30 @@ static float sin_half_over(float a2)
     return 1.0f - a2 * (1.0f / 6.0f) * s1;
 }
 
-/* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
-static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_t *fl)
+/* the drift of the 6-axis heading over dt (rad): the bias vector learnt from kdis (k dis) along the body's "up",
+ * then (up . bv) dt */
+static float drift(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float kdis, uint32_t dt, int learn)
+{
+    const imuq_vec3_f32_t g = imuq_ahrs_get_gravity_f32(f);
+    const float up[3] = {g.x, g.y, g.z};
+    const float lim = (float)IMUQ_HEADING_BIAS_MAX_MRADPS * 1e-3f;
+    float rate = 0.0f;
+    int i;
+    for (i = 0; i < 3; i++) {
+        if (learn) {
+            float b = h->bv[i] + kdis * up[i] * (h->r_mag * (1e6f / 16.0f)); /* kdis up / (16 tau_mag) */
+            if (b > lim) b = lim;
+            if (b < -lim) b = -lim;
+            h->bv[i] = b;
+        }
+        rate += h->bv[i] * up[i];
+    }
+    return rate * ((float)dt * 1e-6f);
+}
+
+/* phase_correct: delta follows the disagreement and the learnt drift (held while disturbed; at least 1 / n in the
+ * fast start) */
+static void phase_correct(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float dis, uint32_t dt, uint32_t *fl)
 {
     const float km = gain(h->r_mag, dt);
     float k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0.0f : km;
@@ -158,14 +181,20 @@ static void phase_correct(imuq_heading_f32_t *h, float dis, uint32_t dt, uint32_
         if (k < ki) k = ki;
         h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
     }
-    if (k > 0.0f) {
-        const float a = 0.5f * k * dis, a2 = a * a;
-        const float ca = cos_half(a2), sa = a * sin_half_over(a2);
-        float c = h->cs[0] * ca - h->cs[1] * sa, s = h->cs[1] * ca + h->cs[0] * sa;
-        const float n = 1.5f - 0.5f * (c * c + s * s); /* one Newton step to |cs| = 1 */
-        h->cs[0] = c * n;
-        h->cs[1] = s * n;
-        h->delta = wrap(h->delta + k * dis);
+    {
+        float step = k * dis;
+        if ((*fl & IMUQ_HEADING_FLAG_VALID) && !(*fl & IMUQ_HEADING_FLAG_DISTURBED)) {
+            step += drift(h, f, step, dt, h->core.start_n == 0u);
+        }
+        if (step != 0.0f) {
+            const float a = 0.5f * step, a2 = a * a;
+            const float ca = cos_half(a2), sa = a * sin_half_over(a2);
+            float c = h->cs[0] * ca - h->cs[1] * sa, s = h->cs[1] * ca + h->cs[0] * sa;
+            const float n = 1.5f - 0.5f * (c * c + s * s); /* one Newton step to |cs| = 1 */
+            h->cs[0] = c * n;
+            h->cs[1] = s * n;
+            h->delta = wrap(h->delta + step);
+        }
     }
     if (fabsf(dis) * 16384.0f < (float)h->core.hd_tol13) *fl &= ~(uint32_t)IMUQ_HEADING_REACQUIRE;
 }
@@ -184,7 +213,7 @@ uint32_t imuq_heading_update_f32(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f
         const float psi = wrap(dis + h->delta);
         const unsigned act = phase_test(h, f, dis, psi, dt, &fl);
         phase_learn(h, act, psi, dt);
-        phase_correct(h, dis, dt, &fl);
+        phase_correct(h, f, dis, dt, &fl);
     }
     h->core.flags = (uint16_t)fl;
     return fl & IMUQ_HEADING_PUBLIC;

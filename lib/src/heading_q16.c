@@ -1,6 +1,6 @@
 /* Heading from a magnetometer, integer twin (imuq/heading.h): the same phases as heading_f32.c.
  * Number formats: field uT Q16.16 (|component| < 4096 uT = 2^28); the 6-axis attitude Q2.30; norm uT Q16, dip
- * rad Q16; heading disagreement rad Q29 (|d| <= pi < 4); cos, sin of delta / 2 Q30; gains Q30 from
+ * rad Q16; heading disagreement rad Q29 (|d| <= pi < 4); cos, sin of delta / 2 Q30; bias rad/s Q35; gains Q30 from
  * r = round(2^40 / tau_us) times dt (at most 1). Products are exact (32 x 32 -> 64 bit) and each result is
  * rounded to nearest (ties away from zero) once. */
 #include "imuq/heading_q16.h"
@@ -26,11 +26,11 @@ void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t 
     h->r_cur = inv_tau(s.current_tau_us, 40);
     h->r_mag = (uint16_t)inv_tau(s.tau_mag_us, 32); /* tau >= 100 ms: < 2^16 */
     h->r_ref = (uint16_t)inv_tau(s.ref_tau_us, 32);
-    h->delta = 0;
     /* mdeg/s -> rate25: x pi / 180000 x 2^25 */
     h->turn25 = (int32_t)fx_rshift64((int64_t)s.new_field_rate_mdps * MDEG_RAD_Q40, 15);
     h->cs[0] = ONE30;
     h->cs[1] = 0;
+    h->bv[0] = h->bv[1] = h->bv[2] = 0;
     h->nd[0] = h->nd[1] = h->ref[0] = h->ref[1] = h->cand[0] = h->cand[1] = 0;
 }
 
@@ -224,8 +224,39 @@ static void sincos30(int32_t a, int32_t *c, int32_t *s)
     }
 }
 
-/* phase_correct: delta follows the disagreement (held while disturbed; at least 1 / n in the fast start) */
-static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint32_t *fl)
+#define BIAS_MAX35 ((int64_t)IMUQ_HEADING_BIAS_MAX_MRADPS * ((int64_t)1 << 35) / 1000)
+
+/* the drift of the 6-axis heading over dt (rad Q29): the bias vector learnt from kdis (k dis, Q29) along the body's
+ * "up", then (up . bv) dt */
+static int32_t drift(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t kdis, uint32_t dt, int learn)
+{
+    const imuq_vec3_q16_t g = imuq_ahrs_get_gravity_q16(f);
+    const int32_t up[3] = {g.x, g.y, g.z};
+    int64_t rate = 0;
+    int i;
+    for (i = 0; i < 3; i++) {
+        if (learn) {
+            /* kdis up / (16 tau_mag): 1 / tau_mag per s in Q24 (r_mag = 2^32 / tau_us: < 2^28) */
+            const int64_t kp24 = (int64_t)((fx_umul64(h->r_mag, 1000000u) + 128u) >> 8);
+            const int64_t d29 = fx_rshift64(fx_smul64(kdis, up[i]), 16);
+            int64_t b = h->bv[i] + fx_rshift64(d29 * kp24, 22); /* Q29 x Q24 / 16 -> Q35 */
+            if (b > BIAS_MAX35) b = BIAS_MAX35;
+            if (b < -BIAS_MAX35) b = -BIAS_MAX35;
+            h->bv[i] = (int32_t)b;
+        }
+        rate += fx_smul64(h->bv[i], up[i]); /* Q51 */
+    }
+    rate = fx_rshift64(rate, 16);                 /* rad/s Q35, |rate| < 2^33 */
+    {
+        const int64_t x = rate * (int64_t)dt;       /* < 2^53 */
+        const int64_t den = INT64_C(64000000);      /* 10^6 us x 2^6: Q35 -> Q29 */
+        return (int32_t)((x < 0 ? x - den / 2 : x + den / 2) / den);
+    }
+}
+
+/* phase_correct: delta follows the disagreement and the learnt drift (held while disturbed; at least 1 / n in the
+ * fast start) */
+static void phase_correct(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t dis, uint32_t dt, uint32_t *fl)
 {
     const int32_t km = gain(h->r_mag, 32u, dt);
     int32_t k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0 : km;
@@ -234,15 +265,20 @@ static void phase_correct(imuq_heading_q16_t *h, int32_t dis, uint32_t dt, uint3
         if (k < ki) k = ki;
         h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
     }
-    if (k > 0) {
-        int32_t ca, sa, c, s, n;
-        sincos30(fx_mulr(k, dis, 30), &ca, &sa); /* k dis / 2 in Q30 = k dis in Q29 */
-        c = dot2(h->cs[0], ca, -h->cs[1], sa);
-        s = dot2(h->cs[1], ca, h->cs[0], sa);
-        n = ONE30 + ONE30 / 2 - (dot2(c, c, s, s) + 1) / 2; /* one Newton step to |cs| = 1 */
-        h->cs[0] = fx_mulr(c, n, 30);
-        h->cs[1] = fx_mulr(s, n, 30);
-        h->delta = wrap29((int64_t)h->delta + fx_mulr(k, dis, 30));
+    {
+        int32_t step = k > 0 ? fx_mulr(k, dis, 30) : 0; /* rad Q29 */
+        if ((*fl & IMUQ_HEADING_FLAG_VALID) && !(*fl & IMUQ_HEADING_FLAG_DISTURBED)) {
+            step += drift(h, f, step, dt, h->core.start_n == 0u);
+        }
+        if (step != 0) {
+            int32_t ca, sa, c, s, n;
+            sincos30(step, &ca, &sa); /* step / 2 in Q30 = step in Q29 */
+            c = dot2(h->cs[0], ca, -h->cs[1], sa);
+            s = dot2(h->cs[1], ca, h->cs[0], sa);
+            n = ONE30 + ONE30 / 2 - (dot2(c, c, s, s) + 1) / 2; /* one Newton step to |cs| = 1 */
+            h->cs[0] = fx_mulr(c, n, 30);
+            h->cs[1] = fx_mulr(s, n, 30);
+        }
     }
     if (fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 15)) *fl &= ~(uint32_t)IMUQ_HEADING_REACQUIRE;
 }
@@ -261,10 +297,10 @@ uint32_t imuq_heading_update_q16(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f
         phase_field(h, f, mag_ut, dt, e);
         {
             const int32_t dis = disagreement(h, e);
-            const int32_t psi = wrap29((int64_t)dis + h->delta);
+            const int32_t psi = atan2_29(e[0], e[1]); /* the field's heading in the 6-axis frame */
             const unsigned act = phase_test(h, f, dis, psi, dt, &fl);
             phase_learn(h, act, psi, dt);
-            phase_correct(h, dis, dt, &fl);
+            phase_correct(h, f, dis, dt, &fl);
         }
     }
     h->core.flags = (uint16_t)fl;
@@ -294,7 +330,12 @@ imuq_quat_q16_t imuq_heading_get_quat_q16(const imuq_heading_q16_t *h, const imu
     return r;
 }
 
-imuq_q16_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h) { return fx_round32(h->delta, 13); }
+imuq_q16_t imuq_heading_get_offset_q16(const imuq_heading_q16_t *h)
+{
+    /* delta = 2 atan2(sin, cos) of delta / 2, wrapped (cs may hold -(cos, sin): the same turn) */
+    const int32_t half = atan2_29(h->cs[1], h->cs[0]);
+    return fx_round32(wrap29(2 * (int64_t)half), 13);
+}
 
 imuq_vec3_q16_t imuq_heading_get_field_q16(const imuq_heading_q16_t *h)
 {

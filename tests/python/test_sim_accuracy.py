@@ -45,10 +45,7 @@ def test_six_axis_inclination_no_worse_than_vqf(profile: str) -> None:
     assert s["imuq6"]["inclination_rms_deg"] <= s["vqf6"]["inclination_rms_deg"], s
 
 
-NOT_MET_9 = {
-    "drone": "imuq 8.45 deg, VQF 8.23: the field is accepted at once, then the heading lags the gyro's vertical "
-             "bias (0.5 deg/s 1 sigma in the sensor model) by tau_mag 9 s",
-}
+NOT_MET_9: dict = {}  # every profile meets VQF 9D (drone 7.95 vs 8.23 deg since the heading learns the vertical bias)
 
 
 @pytest.mark.parametrize("profile", [pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=NOT_MET_9[p]))

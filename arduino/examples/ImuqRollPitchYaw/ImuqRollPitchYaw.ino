@@ -36,6 +36,21 @@ static bool mpu_read(int16_t counts[6])
     return true;
 }
 
+/* an angle in rad as degrees with one decimal, by integer printing (Print's float printing would not fit an Uno
+ * beside the filter) */
+static void print_deg(float rad)
+{
+    const float t = rad * 572.957795f; /* tenths of a degree */
+    long d = (long)(t < 0.0f ? t - 0.5f : t + 0.5f);
+    if (d < 0) {
+        Serial.print('-');
+        d = -d;
+    }
+    Serial.print(d / 10);
+    Serial.print('.');
+    Serial.print((char)('0' + d % 10));
+}
+
 void setup()
 {
     Serial.begin(115200);
@@ -64,10 +79,11 @@ void loop()
     if (++count >= 10) {
         const imuq_vec3_f32_t e = imuq_ahrs_get_euler_f32(&filter);
         count = 0;
-        Serial.print(e.x * 57.2957795f, 1);
+        print_deg(e.x);
         Serial.print(',');
-        Serial.print(e.y * 57.2957795f, 1);
+        print_deg(e.y);
         Serial.print(',');
-        Serial.println(e.z * 57.2957795f, 1);
+        print_deg(e.z);
+        Serial.println();
     }
 }

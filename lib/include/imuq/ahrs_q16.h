@@ -71,8 +71,8 @@ typedef struct {
     int32_t usum_p[9];            /**< ... R_gyr diag(rate) summed, rad/s Q14 */
     int32_t phi_p[3];             /**< ... corrections summed, rad Q30 */
     int32_t sc[6];                /**< the step in progress: a row's bias entries (Q15), or P h (Q27) */
-    int32_t sc_e;                 /**< ... the scaled innovation (Q20 x 2^c) */
     int64_t sc_s;                 /**< ... h P h + w (Q27; <= 0: no update), or sigma_h^2 (Q30) */
+    int32_t sc_e;                 /**< ... the scaled innovation (Q20 x 2^c) */
     int16_t h_v[14];              /**< low-passes of the regressor rows (Q15 bias rows, rad/s Q10 scale rows) */
     int16_t h_y[14];              /**< low-passes of their product with the estimate (rad/s Q15) */
     int16_t accel[3];             /**< last accelerometer sample, g Q11 */

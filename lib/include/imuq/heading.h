@@ -30,6 +30,14 @@ extern "C" {
  *   minute: a field that turns with the body, a magnet on the board, fails this test while its norm and dip may
  *   pass); the disturbance is never corrected towards, however long it lasts: only a new field accepted as above
  *   ends it;
+ * - the vertical gyro bias: the 6-axis filter cannot see the bias about the axis that is vertical while the body
+ *   moves (a drone that never rests), so its heading drifts and a proportional delta lags the drift by bias x
+ *   tau_mag. While the field is accepted and undisturbed, the disagreement also feeds an integral term: a bias
+ *   vector in body axes, learnt along the body's current "up" (bv += dis k / (16 tau_mag) up, k = dt / tau_mag:
+ *   an over-damped second-order loop, the integral's time constant ~15 tau_mag) and each component kept within
+ *   IMUQ_HEADING_BIAS_MAX_MRADPS; delta then also turns by (up . bv) dt. In body axes, not as one earth-frame
+ *   rate: a body that tilts brings another axis, with its own bias, to the vertical. It is not used while
+ *   disturbed (delta held);
  * - unusable samples (all zero, a component at or beyond IMUQ_HEADING_MAG_MAX_UT, non-finite, or the same bits
  *   as the sample before IMUQ_HEADING_STUCK_REPEATS times in a row: a stuck sensor) are skipped and flagged; without any magnetometer sample the attitude is the 6-axis filter's, bit for bit.
  * The magnetometer arrives at its own rate (dt_us since the previous magnetometer sample). Method and
@@ -47,6 +55,8 @@ extern "C" {
 #define IMUQ_HEADING_MAG_MAX_UT 4096
 /** A sample with the bits of the one before, this many times in a row, is a stuck sensor's (rejected). */
 #define IMUQ_HEADING_STUCK_REPEATS 3
+/** Each component of the heading's bias estimate is kept within +- this (mrad/s; 50 mrad/s = 2.9 deg/s). */
+#define IMUQ_HEADING_BIAS_MAX_MRADPS 50
 /** A new field is accepted only with a norm from this (uT; the geomagnetic field is 22-67 uT at the surface) ... */
 #define IMUQ_HEADING_FIELD_MIN_UT 10
 /** ... to this (uT). */

@@ -25,6 +25,7 @@ typedef struct {
     float nd[2];              /**< low-passed norm (uT) and dip (rad) of the field */
     float ref[2];             /**< reference norm and dip (0 0: none) */
     float cand[2];            /**< candidate norm and dip */
+    float bv[3];              /**< the gyro bias the heading has seen, body axes, rad/s */
 } imuq_heading_f32_t;
 
 /** Reset: no heading (offset 0, no reference field). settings NULL = defaults; out-of-range values are clamped. */

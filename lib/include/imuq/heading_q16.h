@@ -20,9 +20,10 @@ typedef struct {
     uint32_t r_cur;           /**< 2^40 / current_tau_us (0: no low-pass) */
     uint16_t r_mag;           /**< 2^32 / tau_mag_us: the heading gain per us */
     uint16_t r_ref;           /**< 2^32 / ref_tau_us */
-    int32_t delta;            /**< heading offset, rad Q29 (the angle of cs, kept beside it) */
     int32_t turn25;           /**< "turning" threshold, rate25 */
-    int32_t cs[2];            /**< cos, sin of delta / 2, Q30 */
+    int32_t cs[2];            /**< cos, sin of delta / 2, Q30 (delta: the heading offset) */
+    int32_t bv[3];            /**< the gyro bias the heading has seen, body axes, rad/s Q35 (each within
+                                   +-IMUQ_HEADING_BIAS_MAX_MRADPS) */
     int32_t nd[2];            /**< low-passed norm (uT Q16) and dip (rad Q16) of the field */
     int32_t ref[2];           /**< reference norm and dip (0 0: none) */
     int32_t cand[2];          /**< candidate norm and dip */
