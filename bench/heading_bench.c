@@ -1,14 +1,17 @@
 /* Bench image: the 9-axis update (the 6-axis update of bench/motion_table.h at 1 kHz, and on every 10th sample a
- * magnetometer sample at 100 Hz into the heading module) between bench_mark() pairs, both twins, after 0.6 s to
+ * magnetometer sample at 100 Hz into the heading module) between bench_mark() pairs, both twins, after 2 s to
  * settle; NS = 2000 updates (200 magnetometer samples). The field is the Earth's (48 uT, dip 65 deg) seen through
  * the filter's own attitude (computed outside the marks), so the undisturbed path (reference learning, heading
- * correction) is the one measured; the 9-axis quaternion (imuq_heading_get_quat_*) is counted on its own. */
+ * correction, the bias term) is the one measured: default settings but for new_field_first_us (0.2 s instead of
+ * 5 s) and tau_mag_us (1 s instead of 9 s), so that the field is accepted and the fast start over within the
+ * settling time (neither value changes a sample's work);
+ * the 9-axis quaternion (imuq_heading_get_quat_*) is counted on its own. */
 #include "bench_mark.h"
 #include "imuq/imuq.h"
 #include "motion_table.h"
 
 #define NS 2000
-#define SETTLE 600
+#define SETTLE 2000
 #define MAG_EVERY 10
 volatile imuq_quat_q16_t out_q16;
 volatile imuq_quat_f32_t out_f32;
@@ -34,10 +37,13 @@ static imuq_vec3_f32_t field_f32(void)
 int main(void)
 {
     int i;
+    imuq_heading_settings_t hs = imuq_heading_settings_default_value;
+    hs.new_field_first_us = 200000u;
+    hs.tau_mag_us = 1000000u;
     imuq_ahrs_init_q16(&fq, NULL);
-    imuq_heading_init_q16(&hq, NULL);
+    imuq_heading_init_q16(&hq, &hs);
     imuq_ahrs_init_f32(&ff, NULL);
-    imuq_heading_init_f32(&hf, NULL);
+    imuq_heading_init_f32(&hf, &hs);
     for (i = 0; i < SETTLE; i++) {
         imuq_raw_t r = sample(i);
         uint32_t dt = i ? 1000u : 0u;

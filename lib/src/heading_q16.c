@@ -54,10 +54,19 @@ static int32_t wrap29(int64_t a)
 /* a + round(k (b - a) / 2^30): a low-pass step (|b - a| < 2^30) */
 static int32_t follow(int32_t a, int32_t b, int32_t k) { return a + fx_mulr(k, b - a, 30); }
 
+/* fx_rshift64(v, s) for a constant s, in line: the same rounding (to nearest, ties away from zero) with shifts by
+ * a constant (on the M0 a 64-bit shift by a variable count is a libgcc call, two of them per rounding) */
+#define RSH64(v, s) rsh64_c((v), UINT64_C(1) << ((s) - 1), (s))
+FX_INLINE int64_t rsh64_c(int64_t v, uint64_t half, unsigned s)
+{
+    const uint64_t m = (fx_uabs64(v) + half) >> s;
+    return v < 0 ? -(int64_t)m : (int64_t)m;
+}
+
 /* round((a b + c d) / 2^30) of Q30 factors, saturated */
 static int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
 {
-    return fx_sat32(fx_rshift64(fx_smul64(a, b) + fx_smul64(c, d), 30));
+    return fx_sat32(RSH64(fx_smul64(a, b) + fx_smul64(c, d), 30));
 }
 
 /* a hash of the sample's bits (a stuck sensor repeats them exactly) */
@@ -78,15 +87,16 @@ static int phase_input(imuq_vec3_q16_t m)
 /* v turned by the unit quaternion q (Q2.30): v + w t + u x t with t = 2 u x v (u = q's vector part); uT Q16 */
 static void rotate30(const int32_t q[4], int32_t v[3])
 {
+    static const unsigned char next[3] = {1, 2, 0}, prev[3] = {2, 0, 1}; /* (i + 1) % 3, (i + 2) % 3: no division */
     int32_t t[3], r[3];
     int i;
     for (i = 0; i < 3; i++) {
-        const int j = (i + 1) % 3, k = (i + 2) % 3;
-        t[i] = fx_sat32(fx_rshift64(fx_smul64(q[1 + j], v[k]) - fx_smul64(q[1 + k], v[j]), 29));
+        const int j = next[i], k = prev[i];
+        t[i] = fx_sat32(RSH64(fx_smul64(q[1 + j], v[k]) - fx_smul64(q[1 + k], v[j]), 29));
     }
     for (i = 0; i < 3; i++) {
-        const int j = (i + 1) % 3, k = (i + 2) % 3;
-        r[i] = fx_sat32(v[i] + fx_rshift64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
+        const int j = next[i], k = prev[i];
+        r[i] = fx_sat32(v[i] + RSH64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
                                            fx_smul64(q[1 + k], t[j]), 30));
     }
     for (i = 0; i < 3; i++) v[i] = r[i];
@@ -96,9 +106,12 @@ static void rotate30(const int32_t q[4], int32_t v[3])
  * root (floor) shifted back */
 static uint32_t sqrt_fast(uint64_t n)
 {
+    const uint32_t hi = (uint32_t)(n >> 32), lo = (uint32_t)n;
     unsigned s = 0;
-    while ((n >> s) > 0xFFFFFFFFu) s += 2u;
-    return fx_isqrt32((uint32_t)(n >> s)) << (s / 2u);
+    uint32_t m;
+    while (s < 32u && (hi >> s) != 0u) s += 2u; /* the least even s with n >> s < 2^32: 32-bit steps only */
+    m = s == 0u ? lo : s == 32u ? hi : (lo >> s) | (hi << (32u - s));
+    return fx_isqrt32(m) << (s / 2u);
 }
 
 #define HALF_PI29 INT32_C(843314857) /* round(pi / 2 x 2^29) */
@@ -115,6 +128,7 @@ static int32_t atan2_29(int64_t y, int64_t x)
     int i;
     if (swap) { const uint64_t m = num; num = den; den = m; }
     if (den == 0u) return 0;
+    while (den > 0xFFFFFFu) { den >>= 8; num >>= 8; } /* by bytes, then bits: the same total shift */
     while (den > 0xFFFFu) { den >>= 1; num >>= 1; }
     t = (int32_t)(((uint32_t)num << 16) / (uint32_t)den); /* Q16, 0 .. 65536 */
     t2 = fx_mulr(t, t, 16);
@@ -156,8 +170,8 @@ static int32_t disagreement(const imuq_heading_q16_t *h, const int32_t e[3])
 {
     const int32_t c = h->cs[0], s = h->cs[1];
     const int32_t cd = dot2(c, c, -s, s), sd = dot2(c, s, s, c); /* cos, sin delta, Q30 */
-    const int64_t x = fx_rshift64(fx_smul64(cd, e[0]) - fx_smul64(sd, e[1]), 30);
-    const int64_t y = fx_rshift64(fx_smul64(sd, e[0]) + fx_smul64(cd, e[1]), 30);
+    const int64_t x = RSH64(fx_smul64(cd, e[0]) - fx_smul64(sd, e[1]), 30);
+    const int64_t y = RSH64(fx_smul64(sd, e[0]) + fx_smul64(cd, e[1]), 30);
     return atan2_29(x, y);
 }
 
@@ -179,11 +193,16 @@ static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int3
                         fx_uabs(wrap29((int64_t)psi - ((int64_t)h->core.cand_hd13 * 65536))) < 2 * hd_tol &&
                         h->nd[0] >= (int32_t)IMUQ_HEADING_FIELD_MIN_UT * 65536 &&
                         h->nd[0] <= (int32_t)IMUQ_HEADING_FIELD_MAX_UT * 65536;
-    uint64_t g2 = 0u;
+    /* "turning": |the gyro's low-pass| against the threshold in rad/s Q9 (rate25 rounded; squares < 2^30 and
+     * their sum < 2^32 in 32 bits) */
+    const uint32_t t9 = (uint32_t)fx_round32(h->turn25, 16);
+    uint32_t g2 = 0u;
     int i;
-    for (i = 0; i < 3; i++) g2 += fx_umul64(fx_uabs(f->rg_y[i]), fx_uabs(f->rg_y[i]));
-    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= fx_umul64((uint32_t)h->turn25, (uint32_t)h->turn25),
-                                  dt, fl);
+    for (i = 0; i < 3; i++) {
+        const uint32_t r9 = fx_uabs(fx_round32(f->rg_y[i], 16));
+        g2 += r9 * r9;
+    }
+    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= t9 * t9, dt, fl);
 }
 
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
@@ -215,7 +234,7 @@ static void sincos30(int32_t a, int32_t *c, int32_t *s)
     if (fx_uabs(a) < ((uint32_t)1 << 22)) {
         const int32_t a2 = fx_mulr(a, a, 30);
         *c = ONE30 - (a2 + 1) / 2;
-        *s = a - fx_mulr(a2, a, 30) / 6;
+        *s = a - fx_mulr(fx_mulr(a2, a, 30), 178956971, 30); /* a^3 / 6: 178956971 = round(2^30 / 6) */
     } else {
         int64_t s46, c46;
         imuq_sincos_q46((int64_t)a * 65536, &s46, &c46);
@@ -226,31 +245,52 @@ static void sincos30(int32_t a, int32_t *c, int32_t *s)
 
 #define BIAS_MAX35 ((int64_t)IMUQ_HEADING_BIAS_MAX_MRADPS * ((int64_t)1 << 35) / 1000)
 
+/* earth "up" in body axes, Q16, to 2^-13: the third row of R(q_acc (x) q_gyr), from their Q14 roundings in
+ * 32-bit products (each < 2^28, sums of four < 2^30: a direction to learn along needs no more, and on the M0 it is a
+ * tenth of the exact product's cost) */
+static void body_up(const imuq_ahrs_q16_t *f, int32_t up[3])
+{
+    int32_t a[4], g[4], q[4];
+    int i;
+    for (i = 0; i < 4; i++) {
+        a[i] = fx_round32(f->acc[i], 16);
+        g[i] = fx_round32(f->gyr.q[i], 16);
+    }
+    q[0] = fx_round32(a[0] * g[0] - a[1] * g[1] - a[2] * g[2] - a[3] * g[3], 14);
+    q[1] = fx_round32(a[0] * g[1] + a[1] * g[0] + a[2] * g[3] - a[3] * g[2], 14);
+    q[2] = fx_round32(a[0] * g[2] - a[1] * g[3] + a[2] * g[0] + a[3] * g[1], 14);
+    q[3] = fx_round32(a[0] * g[3] + a[1] * g[2] - a[2] * g[1] + a[3] * g[0], 14);
+    up[0] = fx_round32(2 * (q[1] * q[3] - q[0] * q[2]), 12);
+    up[1] = fx_round32(2 * (q[2] * q[3] + q[0] * q[1]), 12);
+    up[2] = fx_round32(q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3], 12);
+}
+
 /* the drift of the 6-axis heading over dt (rad Q29): the bias vector learnt from kdis (k dis, Q29) along the body's
  * "up", then (up . bv) dt */
 static int32_t drift(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t kdis, uint32_t dt, int learn)
 {
-    const imuq_vec3_q16_t g = imuq_ahrs_get_gravity_q16(f);
-    const int32_t up[3] = {g.x, g.y, g.z};
+    int32_t up[3];
     int64_t rate = 0;
     int i;
+    body_up(f, up);
     for (i = 0; i < 3; i++) {
         if (learn) {
             /* kdis up / (16 tau_mag): 1 / tau_mag per s in Q24 (r_mag = 2^32 / tau_us: < 2^28) */
             const int64_t kp24 = (int64_t)((fx_umul64(h->r_mag, 1000000u) + 128u) >> 8);
-            const int64_t d29 = fx_rshift64(fx_smul64(kdis, up[i]), 16);
-            int64_t b = h->bv[i] + fx_rshift64(d29 * kp24, 22); /* Q29 x Q24 / 16 -> Q35 */
+            const int32_t d29 = fx_mulr(kdis, up[i], 16);
+            int64_t b = h->bv[i] + RSH64(fx_smul64(d29, (int32_t)kp24), 22); /* Q29 x Q24 / 16 -> Q35 */
             if (b > BIAS_MAX35) b = BIAS_MAX35;
             if (b < -BIAS_MAX35) b = -BIAS_MAX35;
             h->bv[i] = (int32_t)b;
         }
         rate += fx_smul64(h->bv[i], up[i]); /* Q51 */
     }
-    rate = fx_rshift64(rate, 16);                 /* rad/s Q35, |rate| < 2^33 */
     {
-        const int64_t x = rate * (int64_t)dt;       /* < 2^53 */
-        const int64_t den = INT64_C(64000000);      /* 10^6 us x 2^6: Q35 -> Q29 */
-        return (int32_t)((x < 0 ? x - den / 2 : x + den / 2) / den);
+        /* rad/s Q33 (|up . bv| <= 0.05 sqrt 3: < 2^30), times dt (us, <= 10^6): < 2^50; / 10^6 / 2^4 -> Q29 as
+         * (x / 2^20) x round(2^45 / 10^6) / 2^29 (no 64-bit division) */
+        const int32_t rate33 = (int32_t)RSH64(rate, 18);
+        const int32_t y = (int32_t)RSH64(fx_smul64(rate33, (int32_t)dt), 20);
+        return fx_mulr(y, 35184372, 29);
     }
 }
 
