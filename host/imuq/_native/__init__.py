@@ -13,7 +13,7 @@ import os
 import sys
 from importlib import resources
 from pathlib import Path
-from typing import List, Optional
+from typing import Callable, Dict, List, Optional, Set, Tuple
 
 _lib: Optional[ctypes.CDLL] = None
 
@@ -65,3 +65,24 @@ def lib() -> ctypes.CDLL:
             raise RuntimeError(f"libimuq not found (looked at {', '.join(map(str, paths))}): {hint}")
         _lib = ctypes.CDLL(str(path))
     return _lib
+
+
+Signatures = Dict[str, Tuple[list, object]]
+_declared: Set[str] = set()
+
+
+def declared(module: str, signatures: Callable[[], Signatures], size_fn: str, layout: type) -> ctypes.CDLL:
+    """lib() with a submodule's C signatures set (once per module): signatures() gives {name: (argtypes,
+    restype)}; size_fn() must return ctypes.sizeof(layout) (the settings struct's layout, else the library and this
+    package disagree: a clear error, never a wrong call)."""
+    L = lib()
+    if module in _declared:
+        return L
+    for name, (args, res) in signatures().items():
+        fn = getattr(L, name)
+        fn.argtypes = args
+        fn.restype = res
+    if getattr(L, size_fn)() != ctypes.sizeof(layout):
+        raise RuntimeError(f"libimuq's {layout.__name__} layout does not match imuq._native.{module}: rebuild (make)")
+    _declared.add(module)
+    return L

@@ -14,7 +14,7 @@ from typing import Optional, Tuple
 import numpy as np
 from numpy.ctypeslib import ndpointer
 
-from . import lib
+from . import Signatures, declared
 
 GYRO_RANGES_DPS = (250, 500, 1000, 2000)   # index = FS_SEL = imuq_gyro_range_t
 ACCEL_RANGES_G = (2, 4, 8, 16)             # index = AFS_SEL = imuq_accel_range_t
@@ -57,14 +57,7 @@ class Settings(ctypes.Structure):
     _fields_ = [("gyro_range", c_int), ("accel_range", c_int)] + [(n, c_uint32) for n in SETTINGS_FIELDS]
 
 
-_declared = False
-
-
-def _c() -> ctypes.CDLL:
-    global _declared
-    L = lib()
-    if _declared:
-        return L
+def _signatures() -> Signatures:
     i16 = ndpointer(np.int16, flags="C_CONTIGUOUS")
     i32 = ndpointer(np.int32, flags="C_CONTIGUOUS")
     u32 = ndpointer(np.uint32, flags="C_CONTIGUOUS")
@@ -100,14 +93,11 @@ def _c() -> ctypes.CDLL:
         "imuq_ahrs_get_bias_f32": ([c_void_p], Vec3F32), "imuq_ahrs_set_bias_f32": ([c_void_p, Vec3F32], None),
         "imuq_ahrs_get_scale_f32": ([c_void_p], Vec3F32),
     })
-    for name, (args, res) in sigs.items():
-        fn = getattr(L, name)
-        fn.argtypes = args
-        fn.restype = res
-    if L.imuq_ahrs_settings_size() != ctypes.sizeof(Settings):
-        raise RuntimeError("libimuq settings layout does not match imuq._native.ahrs: rebuild (make)")
-    _declared = True
-    return L
+    return sigs
+
+
+def _c() -> ctypes.CDLL:
+    return declared("ahrs", _signatures, "imuq_ahrs_settings_size", Settings)
 
 
 def gyro_range_index(dps: int) -> int:

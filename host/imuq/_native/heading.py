@@ -10,12 +10,12 @@ from __future__ import annotations
 import ctypes
 from ctypes import POINTER, c_float, c_int32, c_size_t, c_uint32, c_void_p
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from numpy.ctypeslib import ndpointer
 
-from . import ahrs, lib
+from . import Signatures, ahrs, declared
 
 FLAG_NAMES = {0x0001: "VALID", 0x0002: "DISTURBED", 0x0004: "NEW_FIELD", 0x0008: "REJECTED", 0x0010: "DT_CLAMPED"}
 FLAG = {name: bit for bit, name in FLAG_NAMES.items()}
@@ -67,19 +67,12 @@ class MagCal:
         return c
 
 
-_declared = False
-
-
-def _c() -> ctypes.CDLL:
-    global _declared
-    L = lib()
-    if _declared:
-        return L
+def _signatures() -> Signatures:
     i16 = ndpointer(np.int16, flags="C_CONTIGUOUS")
     i32 = ndpointer(np.int32, flags="C_CONTIGUOUS")
     u32 = ndpointer(np.uint32, flags="C_CONTIGUOUS")
     f32 = ndpointer(np.float32, flags="C_CONTIGUOUS")
-    sigs: Dict[str, Tuple[list, object]] = {
+    sigs: Signatures = {
         "imuq_heading_settings_size": ([], c_size_t),
         "imuq_heading_settings_default": ([POINTER(HeadingSettings)], None),
         "imuq_magcal_run_q16": ([c_void_p, i16, c_size_t, c_uint32, c_uint32, i32], c_size_t),
@@ -97,14 +90,11 @@ def _c() -> ctypes.CDLL:
         })
     sigs["imuq_heading_get_offset_q16"] = ([c_void_p], c_int32)
     sigs["imuq_heading_get_offset_f32"] = ([c_void_p], c_float)
-    for name, (args, res) in sigs.items():
-        fn = getattr(L, name)
-        fn.argtypes = args
-        fn.restype = res
-    if L.imuq_heading_settings_size() != ctypes.sizeof(HeadingSettings):
-        raise RuntimeError("libimuq heading settings layout does not match imuq._native.heading: rebuild (make)")
-    _declared = True
-    return L
+    return sigs
+
+
+def _c() -> ctypes.CDLL:
+    return declared("heading", _signatures, "imuq_heading_settings_size", HeadingSettings)
 
 
 def default_heading_settings(**overrides: int) -> HeadingSettings:
