@@ -92,20 +92,27 @@ def _take(tr: Trial, idx: np.ndarray, t_us: Optional[np.ndarray] = None) -> Tria
     return Trial(tr.name, tr.t_us[idx] if t_us is None else t_us, tr.gyro[idx], tr.accel[idx], truth, mv)
 
 
-def start_recipe(tr: Trial, start: str) -> Trial:
-    """The trial as the recipe starts it: `recorded` as it is, `crop` from the first movement sample on, `splice`
-    the movement samples only, re-timed at the recorded sample period (no rest anywhere)."""
+def start_indices(tr: Trial, start: str) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+    """The samples a start recipe keeps and their new times: (None, None) for `recorded` (all, as they are),
+    (idx, None) for `crop`, (idx, t_us) for `splice` (re-timed); other per-sample data (a magnetometer) follows idx."""
     if start == "recorded":
-        return tr
+        return None, None
     if tr.movement is None or not tr.movement.any():
         raise ValueError(f"{tr.name}: the truth has no movement column: --start {start} needs one")
     if start == "crop":
-        return _take(tr, np.arange(int(np.argmax(tr.movement)), len(tr)))
+        return np.arange(int(np.argmax(tr.movement)), len(tr)), None
     if start == "splice":
         idx = np.flatnonzero(tr.movement)
         period = int(np.median(np.diff(tr.t_us)))
-        return _take(tr, idx, tr.t_us[idx[0]] + period * np.arange(len(idx), dtype=np.int64))
+        return idx, tr.t_us[idx[0]] + period * np.arange(len(idx), dtype=np.int64)
     raise ValueError(f"unknown start recipe {start!r} (known: {', '.join(STARTS)})")
+
+
+def start_recipe(tr: Trial, start: str) -> Trial:
+    """The trial as the recipe starts it: `recorded` as it is, `crop` from the first movement sample on, `splice`
+    the movement samples only, re-timed at the recorded sample period (no rest anywhere)."""
+    idx, t_us = start_indices(tr, start)
+    return tr if idx is None else _take(tr, idx, t_us)
 
 
 def score_from(tr: Trial, after_us: int = SCORE_AFTER_US) -> Trial:

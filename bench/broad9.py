@@ -115,13 +115,19 @@ FILTERS: Dict[str, Tuple[str, Callable[[broad.Trial, np.ndarray], np.ndarray]]] 
 
 
 def run(filters: Sequence[str], names: Sequence[str], data: Path, k: int = 1,
-        progress: Optional[Callable[[str], None]] = None) -> Dict[str, Dict[str, Tuple[float, float, float]]]:
+        progress: Optional[Callable[[str], None]] = None,
+        start: str = "recorded") -> Dict[str, Dict[str, Tuple[float, float, float]]]:
+    """{filter: {trial: (total, heading, inclination)}} (every trial started by broad.py's recipe `start`, the
+    magnetometer's samples with the IMU's, then decimated by k; scored over all the movement samples)."""
     res: Dict[str, Dict[str, Tuple[float, float, float]]] = {f: {} for f in filters}
     for name in names:
         tr = broad.load(name, data)
         mag = load_mag(name, data)
         if len(mag) != len(tr):
             raise ValueError(f"{name}: magnetometer and IMU samples do not match one for one")
+        idx, t_us = broad.start_indices(tr, start)
+        if idx is not None:
+            tr, mag = broad._take(tr, idx, t_us), mag[idx]
         if k > 1:
             n = len(tr) // k * k
             mag = mag[:n].reshape(-1, k, 3).mean(axis=1)
@@ -171,6 +177,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--trials", default="", help="comma-separated name prefixes (default: all fourteen)")
     ap.add_argument("--data", type=Path, default=broad.SHARED_DATA)
     ap.add_argument("--decimate", type=int, default=1, metavar="K", help="run at 1/K of the recorded rate")
+    ap.add_argument("--start", choices=broad.STARTS, default="recorded",
+                    help="start recipe (bench/broad.py): recorded, crop (from the first movement sample), splice "
+                         "(every rest cut out: started and kept in motion)")
     ap.add_argument("--out", type=Path, help="write the markdown table here")
     a = ap.parse_args(argv)
     filters = [f for f in a.filters.split(",") if f]
@@ -187,8 +196,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if not names:
         ap.error(f"no trials in {a.data}")
     t0 = time.perf_counter()
-    res = run(filters, names, a.data, a.decimate, progress=lambda s: print(s, flush=True))
-    rate = "as recorded" if a.decimate == 1 else f"decimated by {a.decimate} (means of {a.decimate} samples)"
+    res = run(filters, names, a.data, a.decimate, progress=lambda s: print(s, flush=True), start=a.start)
+    rate = {"recorded": "as recorded", "crop": "cropped (starting at the first movement sample)",
+            "splice": "spliced (movement samples only, re-timed: started in motion)"}[a.start]
+    rate += "" if a.decimate == 1 else f", decimated by {a.decimate} (means of {a.decimate} samples)"
     text = (f"BROAD 9-axis ({len(names)} trials, {rate}): total / heading / inclination RMS (deg), no heading "
             f"alignment, one parameter set for all trials; {time.perf_counter() - t0:.0f} s\n\n{table(res, names)}\n")
     print()

@@ -29,6 +29,9 @@ bench-broad: $(BUILD)/libimuq.so $(BENCH_PY_STAMP)
 	  $(VPY) bench/broad9.py --filters q16,f32,vqf9,vqf-offline,fusion9,fusion9-samples,madgwick-marg \
 	    --out $(BUILD)/bench/broad14-9axis.md; \
 	  $(VPY) bench/broad9.py --decimate 7 --filters q16,f32,vqf9 --out $(BUILD)/bench/broad14-9axis-41hz.md; \
+	  $(VPY) bench/broad9.py --start splice --filters q16,f32,vqf9 --out $(BUILD)/bench/broad14-9axis-splice.md; \
+	  $(VPY) bench/broad9.py --start splice --decimate 7 --filters q16,f32,vqf9 \
+	    --out $(BUILD)/bench/broad14-9axis-splice-41hz.md; \
 	else echo "bench-broad: no ../shared/data/broad-dev beside the checkout: the fourteen-trial tables skipped"; fi
 BENCH_TARGETS += bench-broad
 

@@ -29,9 +29,11 @@ int imuq_heading_core_stuck(imuq_heading_core_t *c, uint16_t hash);
 /* A skipped sample: its dt is kept for the next used one; returns the flags (REJECTED, the state flags kept). */
 uint32_t imuq_heading_core_skip(imuq_heading_core_t *c, uint32_t dt_us);
 /* The state machine for one used sample: in_ref (within the reference's tolerances), in_cand (the candidate's),
- * turning; updates DISTURBED / VALID / NEW_FIELD in *flags and the timers; returns the IMUQ_HEADING_DO_* bits. */
-unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand, int turning, uint32_t dt,
-                                uint32_t *flags);
+ * turning, far (the heading off the field by the heading tolerance or more); updates DISTURBED / VALID /
+ * NEW_FIELD in *flags and the timers (the first field taken while far restarts the fast start); returns the
+ * IMUQ_HEADING_DO_* bits. */
+unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand, int turning, int far,
+                                uint32_t dt, uint32_t *flags);
 /* The heading test applies (a field accepted and the heading re-acquired since). */
 int imuq_heading_core_heading_test(const imuq_heading_core_t *c, uint32_t flags);
 

@@ -93,7 +93,8 @@ static unsigned phase_test(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, floa
                         fabsf(wrap(psi - (float)h->core.cand_hd13 * (1.0f / 8192.0f))) < 2.0f * hd_tol &&
                         h->nd[0] >= (float)IMUQ_HEADING_FIELD_MIN_UT && h->nd[0] <= (float)IMUQ_HEADING_FIELD_MAX_UT;
     const float g2 = f->rg_y[0] * f->rg_y[0] + f->rg_y[1] * f->rg_y[1] + f->rg_y[2] * f->rg_y[2];
-    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= h->turn * h->turn, dt, fl);
+    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= h->turn * h->turn, fabsf(dis) >= 0.5f * hd_tol, dt,
+                                  fl);
 }
 
 /* an angle (rad, |a| <= pi) in rad x 2^13, rounded to nearest */
@@ -175,7 +176,7 @@ static float drift(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float kdis, 
 static void phase_correct(imuq_heading_f32_t *h, const imuq_ahrs_f32_t *f, float dis, uint32_t dt, uint32_t *fl)
 {
     const float km = gain(h->r_mag, dt);
-    float k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0.0f : km;
+    float k = !(*fl & IMUQ_HEADING_FLAG_DISTURBED) ? km : ((*fl & IMUQ_HEADING_FLAG_VALID) ? 0.0f : 0.5f * km);
     if (h->core.start_n) {
         const float ki = 1.0f / (float)h->core.start_n;
         if (k < ki) k = ki;

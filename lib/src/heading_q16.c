@@ -51,11 +51,25 @@ static int32_t wrap29(int64_t a)
     return (int32_t)a;
 }
 
-/* a + round(k (b - a) / 2^30): a low-pass step (|b - a| < 2^30) */
-static int32_t follow(int32_t a, int32_t b, int32_t k) { return a + fx_mulr(k, b - a, 30); }
+/* The 64-bit product and the two common rounded products: in line where the core multiplies 32 x 32 -> 64 in one
+ * instruction; on the Cortex-M0 (ARMv6-M: four 16 x 16 products and their carries) calls, ~660 B less code for
+ * ~300 more instructions per magnetometer sample (the same functions: the same results). Their shifts stay
+ * constants: a 64-bit shift by a variable count is a libgcc call on the M0 (out of line with the count as an
+ * argument, fx_mulr and the rounding shift cost ~1,700 instructions more per sample). */
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+#define HQ_ARITH static __attribute__((noinline, unused))
+#else
+#define HQ_ARITH FX_INLINE
+#endif
+HQ_ARITH int64_t smul64(int32_t a, int32_t b) { return fx_smul64(a, b); }
+HQ_ARITH int32_t mulr30(int32_t a, int32_t b) { return fx_mulr(a, b, 30); }
+HQ_ARITH int32_t mulr16(int32_t a, int32_t b) { return fx_mulr(a, b, 16); }
 
-/* fx_rshift64(v, s) for a constant s, in line: the same rounding (to nearest, ties away from zero) with shifts by
- * a constant (on the M0 a 64-bit shift by a variable count is a libgcc call, two of them per rounding) */
+/* a + round(k (b - a) / 2^30): a low-pass step (|b - a| < 2^30) */
+static int32_t follow(int32_t a, int32_t b, int32_t k) { return a + mulr30(k, b - a); }
+
+/* fx_rshift64(v, s) for a constant s (in line: the same rounding, to nearest, ties away from zero, with shifts by
+ * a constant) */
 #define RSH64(v, s) rsh64_c((v), UINT64_C(1) << ((s) - 1), (s))
 FX_INLINE int64_t rsh64_c(int64_t v, uint64_t half, unsigned s)
 {
@@ -66,7 +80,7 @@ FX_INLINE int64_t rsh64_c(int64_t v, uint64_t half, unsigned s)
 /* round((a b + c d) / 2^30) of Q30 factors, saturated */
 static int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
 {
-    return fx_sat32(RSH64(fx_smul64(a, b) + fx_smul64(c, d), 30));
+    return fx_sat32(RSH64(smul64(a, b) + smul64(c, d), 30));
 }
 
 /* a hash of the sample's bits (a stuck sensor repeats them exactly) */
@@ -92,12 +106,12 @@ static void rotate30(const int32_t q[4], int32_t v[3])
     int i;
     for (i = 0; i < 3; i++) {
         const int j = next[i], k = prev[i];
-        t[i] = fx_sat32(RSH64(fx_smul64(q[1 + j], v[k]) - fx_smul64(q[1 + k], v[j]), 29));
+        t[i] = fx_sat32(RSH64(smul64(q[1 + j], v[k]) - smul64(q[1 + k], v[j]), 29));
     }
     for (i = 0; i < 3; i++) {
         const int j = next[i], k = prev[i];
-        r[i] = fx_sat32(v[i] + RSH64(fx_smul64(q[0], t[i]) + fx_smul64(q[1 + j], t[k]) -
-                                           fx_smul64(q[1 + k], t[j]), 30));
+        r[i] = fx_sat32(v[i] + RSH64(smul64(q[0], t[i]) + smul64(q[1 + j], t[k]) -
+                                           smul64(q[1 + k], t[j]), 30));
     }
     for (i = 0; i < 3; i++) v[i] = r[i];
 }
@@ -131,9 +145,9 @@ static int32_t atan2_29(int64_t y, int64_t x)
     while (den > 0xFFFFFFu) { den >>= 8; num >>= 8; } /* by bytes, then bits: the same total shift */
     while (den > 0xFFFFu) { den >>= 1; num >>= 1; }
     t = (int32_t)(((uint32_t)num << 16) / (uint32_t)den); /* Q16, 0 .. 65536 */
-    t2 = fx_mulr(t, t, 16);
+    t2 = mulr16(t, t);
     p = c[4];
-    for (i = 3; i >= 0; i--) p = c[i] + fx_mulr(p, t2, 16);
+    for (i = 3; i >= 0; i--) p = c[i] + mulr16(p, t2);
     a = fx_mulr(t, p, 17); /* Q29 */
     if (swap) a = HALF_PI29 - a;
     if (x < 0) a = (int32_t)(PI29 - a);
@@ -170,8 +184,8 @@ static int32_t disagreement(const imuq_heading_q16_t *h, const int32_t e[3])
 {
     const int32_t c = h->cs[0], s = h->cs[1];
     const int32_t cd = dot2(c, c, -s, s), sd = dot2(c, s, s, c); /* cos, sin delta, Q30 */
-    const int64_t x = RSH64(fx_smul64(cd, e[0]) - fx_smul64(sd, e[1]), 30);
-    const int64_t y = RSH64(fx_smul64(sd, e[0]) + fx_smul64(cd, e[1]), 30);
+    const int64_t x = RSH64(smul64(cd, e[0]) - smul64(sd, e[1]), 30);
+    const int64_t y = RSH64(smul64(sd, e[0]) + smul64(cd, e[1]), 30);
     return atan2_29(x, y);
 }
 
@@ -202,7 +216,7 @@ static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int3
         const uint32_t r9 = fx_uabs(fx_round32(f->rg_y[i], 16));
         g2 += r9 * r9;
     }
-    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= t9 * t9, dt, fl);
+    return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= t9 * t9, fx_uabs(dis) >= hd_tol / 2u, dt, fl);
 }
 
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
@@ -232,9 +246,9 @@ static void phase_learn(imuq_heading_q16_t *h, unsigned act, int32_t psi, uint32
 static void sincos30(int32_t a, int32_t *c, int32_t *s)
 {
     if (fx_uabs(a) < ((uint32_t)1 << 22)) {
-        const int32_t a2 = fx_mulr(a, a, 30);
+        const int32_t a2 = mulr30(a, a);
         *c = ONE30 - (a2 + 1) / 2;
-        *s = a - fx_mulr(fx_mulr(a2, a, 30), 178956971, 30); /* a^3 / 6: 178956971 = round(2^30 / 6) */
+        *s = a - mulr30(mulr30(a2, a), 178956971); /* a^3 / 6: 178956971 = round(2^30 / 6) */
     } else {
         int64_t s46, c46;
         imuq_sincos_q46((int64_t)a * 65536, &s46, &c46);
@@ -277,19 +291,19 @@ static int32_t drift(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t kd
         if (learn) {
             /* kdis up / (16 tau_mag): 1 / tau_mag per s in Q24 (r_mag = 2^32 / tau_us: < 2^28) */
             const int64_t kp24 = (int64_t)((fx_umul64(h->r_mag, 1000000u) + 128u) >> 8);
-            const int32_t d29 = fx_mulr(kdis, up[i], 16);
-            int64_t b = h->bv[i] + RSH64(fx_smul64(d29, (int32_t)kp24), 22); /* Q29 x Q24 / 16 -> Q35 */
+            const int32_t d29 = mulr16(kdis, up[i]);
+            int64_t b = h->bv[i] + RSH64(smul64(d29, (int32_t)kp24), 22); /* Q29 x Q24 / 16 -> Q35 */
             if (b > BIAS_MAX35) b = BIAS_MAX35;
             if (b < -BIAS_MAX35) b = -BIAS_MAX35;
             h->bv[i] = (int32_t)b;
         }
-        rate += fx_smul64(h->bv[i], up[i]); /* Q51 */
+        rate += smul64(h->bv[i], up[i]); /* Q51 */
     }
     {
         /* rad/s Q33 (|up . bv| <= 0.05 sqrt 3: < 2^30), times dt (us, <= 10^6): < 2^50; / 10^6 / 2^4 -> Q29 as
          * (x / 2^20) x round(2^45 / 10^6) / 2^29 (no 64-bit division) */
         const int32_t rate33 = (int32_t)RSH64(rate, 18);
-        const int32_t y = (int32_t)RSH64(fx_smul64(rate33, (int32_t)dt), 20);
+        const int32_t y = (int32_t)RSH64(smul64(rate33, (int32_t)dt), 20);
         return fx_mulr(y, 35184372, 29);
     }
 }
@@ -299,14 +313,14 @@ static int32_t drift(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t kd
 static void phase_correct(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t dis, uint32_t dt, uint32_t *fl)
 {
     const int32_t km = gain(h->r_mag, 32u, dt);
-    int32_t k = (*fl & IMUQ_HEADING_FLAG_DISTURBED) ? 0 : km;
+    int32_t k = !(*fl & IMUQ_HEADING_FLAG_DISTURBED) ? km : ((*fl & IMUQ_HEADING_FLAG_VALID) ? 0 : km / 2);
     if (h->core.start_n) {
         const int32_t ki = (int32_t)((uint32_t)ONE30 / h->core.start_n);
         if (k < ki) k = ki;
         h->core.start_n = (ki <= km || h->core.start_n == UINT16_MAX) ? 0u : (uint16_t)(h->core.start_n + 1u);
     }
     {
-        int32_t step = k > 0 ? fx_mulr(k, dis, 30) : 0; /* rad Q29 */
+        int32_t step = k > 0 ? mulr30(k, dis) : 0; /* rad Q29 */
         if ((*fl & IMUQ_HEADING_FLAG_VALID) && !(*fl & IMUQ_HEADING_FLAG_DISTURBED)) {
             step += drift(h, f, step, dt, h->core.start_n == 0u);
         }
@@ -316,8 +330,8 @@ static void phase_correct(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32
             c = dot2(h->cs[0], ca, -h->cs[1], sa);
             s = dot2(h->cs[1], ca, h->cs[0], sa);
             n = ONE30 + ONE30 / 2 - (dot2(c, c, s, s) + 1) / 2; /* one Newton step to |cs| = 1 */
-            h->cs[0] = fx_mulr(c, n, 30);
-            h->cs[1] = fx_mulr(s, n, 30);
+            h->cs[0] = mulr30(c, n);
+            h->cs[1] = mulr30(s, n);
         }
     }
     if (fx_uabs(dis) < ((uint32_t)h->core.hd_tol13 << 15)) *fl &= ~(uint32_t)IMUQ_HEADING_REACQUIRE;

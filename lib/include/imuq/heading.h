@@ -19,11 +19,15 @@ extern "C" {
  * - disturbance: the field's norm and dip (low-passed over current_tau_us) are compared with a reference learnt
  *   online (over ref_tau_us, while undisturbed); a sample off by more than norm_tol_pct of the norm or dip_tol_mdeg
  *   of dip is rejected (IMUQ_HEADING_FLAG_DISTURBED) and delta is held: the heading is the gyro's meanwhile;
+ *   until a first field is accepted there is no reference and no other heading to hold: delta follows the field
+ *   at half the gain (a device switched on beside a magnet, or one fixed to it, still turns towards north as the
+ *   body-fixed part averages out over its turns);
  * - a new field (a magnet moved, a vehicle parked elsewhere) is accepted when its norm, dip and heading in the
  *   6-axis earth frame stay constant (within the tolerances) while the body turns for new_field_us (the first
  *   field: constant for new_field_first_us, turning or not), and its norm is one the Earth can have (IMUQ_HEADING_FIELD_MIN_UT ..
  *   IMUQ_HEADING_FIELD_MAX_UT): a field that turns with the body (stuck readings, a magnet on the board) or ten
- *   times the Earth's is never taken for north;
+ *   times the Earth's is never taken for north; when the first field is taken with the heading off it by half
+ *   heading_tol_mdeg or more, the fast start (a running mean over the first tau_mag) begins again towards it;
  * - the heading test: once a field is accepted, a sample whose heading disagrees with delta by more than
  *   heading_tol_mdeg, or with the heading where its run within the tolerances began by more than half that, is
  *   disturbed too (the 6-axis heading drifts by the vertical bias, a fraction of a degree per
