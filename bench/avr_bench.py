@@ -77,12 +77,13 @@ def main() -> None:
     sk = build / "arduino" / "sketches"
     q16, f32 = filter_cycles(build, "q16"), filter_cycles(build, "f32")
     lines: List[str] = []
-    lines.append("### Cycles per 6-axis update on the ATmega328P (simavr, 16 MHz; bench/motion_table.h, "
+    lines.append("### Cycles per 6-axis and 9-axis update on the ATmega328P (simavr, 16 MHz; bench/motion_table.h, "
                  f"{q16['samples']} updates after {q16['settle']})\n")
     lines.append("| update | mean cycles | worst cycles | mean us | updates/s (mean) | updates/s (worst) | "
                  "equal to the host |")
     lines.append("|---|---:|---:|---:|---:|---:|---|")
     names = {"q16_raw": "imuq_ahrs_update_raw_q16 (MPU-6050 counts)", "q16": "imuq_ahrs_update_q16 (rate25, Q16 g)",
+             "q16_mag": "9-axis: update_raw_q16 + imuq_heading_update_q16 on every 10th (100 Hz)",
              "f32_raw": "imuq_ahrs_update_raw_f32", "f32": "imuq_ahrs_update_f32 (rad/s, g)"}
     for res in (q16, f32):
         for k, e in res["entries"].items():
@@ -90,7 +91,7 @@ def main() -> None:
                 f"flags equal, quaternion within {e['max_abs_diff']:.2g}"
             lines.append(f"| {names[k]} | **{e['mean']:.0f}** | {e['worst']} | {e['mean'] / 16:.0f} | "
                          f"{HZ / e['mean']:.0f} | {HZ / e['worst']:.0f} | {same} |")
-    lines.append(f"\nStack of the filter bench (both Q16 filters): {q16['stack_bytes']} B; float: "
+    lines.append(f"\nStack of the filter bench (the Q16 image: 6-axis and 9-axis): {q16['stack_bytes']} B; float: "
                  f"{f32['stack_bytes']} B.\n")
     lines.append("### Arduino sketches (arduino-mk, Arduino AVR core 1.8.7, avr-gcc 5.4 -Os)\n")
     lines.append("| sketch | board | flash B | static RAM B | stack B (simavr run) | fits |")

@@ -219,18 +219,24 @@ static unsigned phase_test(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int3
     return imuq_heading_core_step(&h->core, in_ref, in_cand, g2 >= t9 * t9, fx_uabs(dis) >= hd_tol / 2u, dt, fl);
 }
 
+/* the norm and dip r follow nd with gain k (out of line: avr-gcc 5.4 -Os, the Debian/Arduino AVR compiler, put
+ * these four low-pass steps in line into phase_learn with a pointer register clobbered: a load from a wild address
+ * on the ATmega, found by the bit-exact run in simavr, tests/avr) */
+#if defined(__AVR__) && defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void follow2(int32_t r[2], const int32_t nd[2], int32_t k)
+{
+    r[0] = follow(r[0], nd[0], k);
+    r[1] = follow(r[1], nd[1], k);
+}
+
 /* phase_learn: the reference and the candidate follow the low-passed norm and dip */
 static void phase_learn(imuq_heading_q16_t *h, unsigned act, int32_t psi, uint32_t dt)
 {
     const int32_t k = gain(h->r_ref, 32u, dt);
-    if (act & IMUQ_HEADING_DO_REF) {
-        h->ref[0] = follow(h->ref[0], h->nd[0], k);
-        h->ref[1] = follow(h->ref[1], h->nd[1], k);
-    }
-    if (act & IMUQ_HEADING_DO_CAND) {
-        h->cand[0] = follow(h->cand[0], h->nd[0], k);
-        h->cand[1] = follow(h->cand[1], h->nd[1], k);
-    }
+    if (act & IMUQ_HEADING_DO_REF) follow2(h->ref, h->nd, k);
+    if (act & IMUQ_HEADING_DO_CAND) follow2(h->cand, h->nd, k);
     if (act & IMUQ_HEADING_DO_RESTART) {
         h->cand[0] = h->nd[0];
         h->cand[1] = h->nd[1];

@@ -1,5 +1,5 @@
-/* AVR test and bench program: the 6-axis filter's four entries (as bench/filter_bench.c) one sample at a time
- * through the mailbox; each update alone sits between a START and an END ring (the runner counts its cycles), the
+/* AVR test and bench program: the 6-axis filter's four entries (as bench/filter_bench.c) and the Q16 9-axis
+ * update (6-axis + heading) one sample at a time through the mailbox; each update alone sits between a START and an END ring (the runner counts its cycles), the
  * conversion of the counts before it. The runner runs the host build on the same samples and compares. */
 #include "avr_mailbox_dev.h"
 
@@ -11,6 +11,8 @@
 #ifndef AVR_FILTER_F32
 static imuq_ahrs_q16_t fq;
 #define fqs fq
+static imuq_heading_q16_t hh; /* the 9-axis entry's heading, beside fq */
+static const imuq_heading_settings_t hs = MB_HEADING_SETTINGS;
 #else
 static imuq_ahrs_f32_t ff;
 #define fs ff
@@ -55,6 +57,7 @@ int main(void)
         if (cmd != MB_F_INIT && cmd != MB_F_NOP && cmd != entry) { /* a new entry: a fresh filter */
 #ifndef AVR_FILTER_F32
             imuq_ahrs_init_q16(&fq, NULL);
+            imuq_heading_init_q16(&hh, &hs);
 #else
             imuq_ahrs_init_f32(&ff, NULL);
 #endif
@@ -82,6 +85,18 @@ int main(void)
             fl = imuq_ahrs_update_q16(&fqs, g, a, dt);
             mb_ring(MB_RING_END);
             put_q16(imuq_ahrs_get_quat_q16(&fqs));
+            break;
+        }
+        case MB_F_Q16_MAG: {
+            const uint32_t mdt = (uint32_t)mb[MB_F_MDT];
+            imuq_vec3_q16_t m;
+            m.x = mb[MB_F_MAG]; m.y = mb[MB_F_MAG + 1u]; m.z = mb[MB_F_MAG + 2u];
+            mb_ring(MB_RING_START);
+            fl = imuq_ahrs_update_raw_q16(&fq, r, dt);
+            if (mdt != 0u) (void)imuq_heading_update_q16(&hh, &fq, m, mdt);
+            mb_ring(MB_RING_END);
+            put_q16(imuq_heading_get_quat_q16(&hh, &fq));
+            mb[MB_F_HFLAGS] = (int32_t)imuq_heading_get_flags_q16(&hh);
             break;
         }
 #else

@@ -29,9 +29,20 @@
 #define MB_F_F32_RAW 4     /* imuq_ahrs_update_raw_f32 */
 #define MB_F_F32 5         /* imuq_ahrs_update_f32 on rad/s (2000 dps) and g (counts / 2048) */
 #define MB_F_NOP 6         /* START and END with nothing between: the rings' own cycles */
+#define MB_F_Q16_MAG 7     /* 9-axis: imuq_ahrs_update_raw_q16, then imuq_heading_update_q16 when MB_F_MDT != 0;
+                              out: imuq_heading_get_quat_q16, the heading's flags at MB_F_HFLAGS */
 #define MB_F_RAW 1u
 #define MB_F_DT 7u
 #define MB_F_Q 8u
 #define MB_F_FLAGS 12u
+#define MB_F_MAG 13u       /* magnetometer x, y, z (uT Q16), words 13..15 */
+#define MB_F_MDT 16u       /* us since the previous magnetometer sample (0: none with this update) */
+#define MB_F_HFLAGS 17u
+
+/* The heading settings of the 9-axis entry, on the AVR and the host alike: the defaults but for a first field
+ * taken after 0.2 s and tau_mag 1 s (the run is 1.6 s long: the field accepted, the fast start over, the bias
+ * term and a disturbance within it) */
+#define MB_HEADING_SETTINGS {1000000u, 150000u, 20000000u, 10u, 10000u, 500000u, 20000000u, 200000u, 20000u, \
+                             20000u}
 
 #endif

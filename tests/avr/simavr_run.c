@@ -3,8 +3,9 @@
  * the library:
  *   simavr_run golden ELF            every golden vector on the AVR, bit for bit equal to the host's results
  *   simavr_run filter q16|f32 ELF [JSON]   the filter's entries of bench/filter_bench.c (from counts, from
- *                                    rate25/Q16 g or rad/s/g) on bench/motion_table.h: the Q16 twin bit for bit
- *                                    (quaternion and flags), the float twin's flags and largest difference; cycles
+ *                                    rate25/Q16 g or rad/s/g) and the Q16 9-axis update (6-axis + heading, a
+ *                                    magnetometer sample every 10th) on bench/motion_table.h: the Q16 twin bit for
+ *                                    bit (quaternion, flags, the heading's flags), the float twin's flags and largest difference; cycles
  *                                    per update (mean, worst) and the stack's high-water mark, optionally as JSON
  *   --core NAME first: another simavr core than atmega328p (an image of ATmega328P code linked with a larger text
  *                                    region runs on atmega1284p: the same AVR core and 16-bit PC, so the same
@@ -36,9 +37,15 @@ typedef enum { MODE_GOLDEN, MODE_FILTER } mode_t_;
 /* ---- filter runs: the schedule and the host twins ---- */
 #define SETTLE 600u
 #define NS 1000u
-#define ENTRIES 4u
-static const char *const entry_name[ENTRIES] = {"q16_raw", "q16", "f32_raw", "f32"};
-static const int entry_cmd[ENTRIES] = {MB_F_Q16_RAW, MB_F_Q16, MB_F_F32_RAW, MB_F_F32};
+#define ENTRIES 5u
+#define FIRST_F32 3u /* the Q16 image runs entries 0..2, the float image 3..4 */
+static const char *const entry_name[ENTRIES] = {"q16_raw", "q16", "q16_mag", "f32_raw", "f32"};
+static const int entry_cmd[ENTRIES] = {MB_F_Q16_RAW, MB_F_Q16, MB_F_Q16_MAG, MB_F_F32_RAW, MB_F_F32};
+/* the 9-axis entry: a magnetometer sample every 10th update (100 Hz), the Earth's field (48 uT, dip 65 deg) 30 deg
+ * off the 6-axis heading, through the host filter's attitude, and 1.5x its norm (a magnet) from sample 1000 to 1200 */
+#define MAG_EVERY 10u
+#define MAG_DIST_FROM 1000u
+#define MAG_DIST_TO 1200u
 
 typedef struct {
     uint64_t sum, n, worst;
@@ -60,14 +67,17 @@ static struct {
     uint32_t digest;
     /* filter */
     unsigned step, entry;    /* step: 0 = init, 1 = nop calibration, 2.. = samples of entry */
-    unsigned first;          /* the first of the two entries of this image (0 Q16, 2 float) */
+    unsigned first, count;   /* this image's entries: first .. first + count - 1 (0..2 Q16, 3..4 float) */
     int last_cmd;
     int16_t raw[6];
-    uint32_t dt;
+    uint32_t dt, mdt;
+    int32_t mag[3];
     entry_stats_t st[ENTRIES];
-    imuq_ahrs_q16_t hq, hqs;
+    imuq_ahrs_q16_t hq, hqs, hm;
+    imuq_heading_q16_t hh;
     imuq_ahrs_f32_t hf, hfs;
     uint16_t sp_min, sp_top;
+    uint32_t hflags_seen;    /* the 9-axis entry: every heading flag the run raised (it must see VALID and DISTURBED) */
     const char *core;
 } R;
 
@@ -136,11 +146,32 @@ static void sample_of(unsigned i, int16_t raw[6])
     for (unsigned j = 0; j < 6u; j++) raw[j] = motion_table[i % MOTION_N][j];
 }
 
+/* the magnetometer sample of update i of the 9-axis entry (uT Q16), from the host filter's attitude after update
+ * i - 1 (both sides get these integers) */
+static void mag_of(unsigned i, int32_t m[3])
+{
+    const imuq_quat_q16_t q = imuq_ahrs_get_quat_q16(&R.hm);
+    const double w = q.w / 65536.0, x = q.x / 65536.0, y = q.y / 65536.0, z = q.z / 65536.0;
+    const double deg = 3.14159265358979323846 / 180.0, dip = 65.0 * deg, off = 30.0 * deg;
+    const double k = 48.0 * (i >= MAG_DIST_FROM && i < MAG_DIST_TO ? 1.5 : 1.0);
+    const double e[3] = {k * cos(dip) * sin(off), k * cos(dip) * cos(off), -k * sin(dip)};
+    /* body = R(q)^T e */
+    const double r[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                            {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+                            {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
+    for (unsigned j = 0; j < 3u; j++) {
+        const double b = r[0][j] * e[0] + r[1][j] * e[1] + r[2][j] * e[2];
+        m[j] = (int32_t)lround(b * 65536.0);
+    }
+}
+
 static void filter_next(void)
 {
     const unsigned per = SETTLE + NS;
     memset(R.raw, 0, sizeof R.raw);
+    memset(R.mag, 0, sizeof R.mag);
     R.dt = 0;
+    R.mdt = 0;
     if (R.step == 0u) {
         R.last_cmd = MB_F_INIT;
     } else if (R.step == 1u) {
@@ -148,7 +179,7 @@ static void filter_next(void)
     } else {
         const unsigned s = R.step - 2u;
         R.entry = R.first + s / per;
-        if (R.entry >= R.first + 2u) {
+        if (R.entry >= R.first + R.count) {
             mb_put(MB_CMD, MB_STOP);
             R.last_cmd = MB_STOP;
             return;
@@ -156,10 +187,16 @@ static void filter_next(void)
         sample_of(s % per, R.raw);
         R.dt = s % per ? 1000u : 0u;
         R.last_cmd = entry_cmd[R.entry];
+        if (R.last_cmd == MB_F_Q16_MAG && s % per != 0u && (s % per) % MAG_EVERY == 0u) {
+            mag_of(s % per, R.mag);
+            R.mdt = MAG_EVERY * 1000u;
+        }
     }
     mb_put(MB_CMD, R.last_cmd);
     for (unsigned j = 0; j < 6u; j++) mb_put(MB_F_RAW + j, R.raw[j]);
     mb_put(MB_F_DT, (int32_t)R.dt);
+    for (unsigned j = 0; j < 3u; j++) mb_put(MB_F_MAG + j, R.mag[j]);
+    mb_put(MB_F_MDT, (int32_t)R.mdt);
 }
 
 typedef union { float f; int32_t i; } fbits_t;
@@ -175,6 +212,11 @@ static void filter_result(uint64_t cycles)
     if (R.last_cmd == MB_F_INIT) {
         imuq_ahrs_init_q16(&R.hq, NULL);
         imuq_ahrs_init_q16(&R.hqs, NULL);
+        imuq_ahrs_init_q16(&R.hm, NULL);
+        {
+            const imuq_heading_settings_t hs = MB_HEADING_SETTINGS;
+            imuq_heading_init_q16(&R.hh, &hs);
+        }
         imuq_ahrs_init_f32(&R.hf, NULL);
         imuq_ahrs_init_f32(&R.hfs, NULL);
         R.step++;
@@ -203,6 +245,18 @@ static void filter_result(uint64_t cycles)
                                        imuq_accel_raw_to_g_q16(r, IMUQ_ACCEL_16G), R.dt);
             const imuq_quat_q16_t q = imuq_ahrs_get_quat_q16(&R.hqs);
             hq[0] = q.w; hq[1] = q.x; hq[2] = q.y; hq[3] = q.z;
+            break;
+        }
+        case MB_F_Q16_MAG: {
+            imuq_vec3_q16_t m;
+            imuq_quat_q16_t q;
+            m.x = R.mag[0]; m.y = R.mag[1]; m.z = R.mag[2];
+            hfl = imuq_ahrs_update_raw_q16(&R.hm, r, R.dt);
+            if (R.mdt != 0u) (void)imuq_heading_update_q16(&R.hh, &R.hm, m, R.mdt);
+            q = imuq_heading_get_quat_q16(&R.hh, &R.hm);
+            hq[0] = q.w; hq[1] = q.x; hq[2] = q.y; hq[3] = q.z;
+            if ((uint32_t)mb_get(MB_F_HFLAGS) != imuq_heading_get_flags_q16(&R.hh)) e->flag_diff++;
+            R.hflags_seen |= imuq_heading_get_flags_q16(&R.hh);
             break;
         }
         default: {
@@ -333,7 +387,8 @@ int main(int argc, char **argv)
     } else if ((argc == 4 || argc == 5) && strcmp(argv[1], "filter") == 0 &&
                (strcmp(argv[2], "q16") == 0 || strcmp(argv[2], "f32") == 0)) {
         R.mode = MODE_FILTER;
-        R.first = strcmp(argv[2], "q16") == 0 ? 0u : 2u;
+        R.first = strcmp(argv[2], "q16") == 0 ? 0u : FIRST_F32;
+        R.count = strcmp(argv[2], "q16") == 0 ? FIRST_F32 : ENTRIES - FIRST_F32;
         elf = argv[3];
     } else {
         fprintf(stderr, "usage: simavr_run golden ELF | simavr_run filter q16|f32 ELF [JSON]\n");
@@ -356,7 +411,7 @@ int main(int argc, char **argv)
     {
         int bad = 0;
         FILE *js = NULL;
-        if (R.step != 2u + 2u * (SETTLE + NS) || !R.have_overhead) {
+        if (R.step != 2u + R.count * (SETTLE + NS) || !R.have_overhead) {
             fprintf(stderr, "simavr_run: the filter run ended early (step %u)\n", R.step);
             return 2;
         }
@@ -367,10 +422,10 @@ int main(int argc, char **argv)
         if (js) fprintf(js, "{\"code\": \"atmega328p\", \"core\": \"%s\", \"hz\": %u, \"samples\": %u, \"settle\": %u, "
                             "\"ring_cycles\": %" PRIu64 ", \"stack_bytes\": %u, \"entries\": {",
                         R.core, AVR_HZ, NS, SETTLE, R.overhead, (unsigned)(R.sp_top - R.sp_min));
-        for (unsigned e = R.first; e < R.first + 2u; e++) {
+        for (unsigned e = R.first; e < R.first + R.count; e++) {
             const entry_stats_t *s = &R.st[e];
             const double mean = (double)s->sum / (double)s->n;
-            const int fl = e >= 2u;
+            const int fl = e >= FIRST_F32;
             printf("%-8s %9.1f cycles mean, %7" PRIu64 " worst (sample %u) = %6.0f us mean at 16 MHz; "
                    "%u of %u quaternions %s, %u flags differ%s",
                    entry_name[e], mean, s->worst, s->worst_at, mean / 16.0, s->q_diff, SETTLE + NS,
@@ -382,6 +437,12 @@ int main(int argc, char **argv)
                                 "\"flags_differ\": %u, \"max_abs_diff\": %.6g}",
                             e != R.first ? ", " : "", entry_name[e], mean, s->worst, s->q_diff, s->flag_diff,
                             s->max_abs);
+        }
+        if (R.first == 0u) {
+            const int ok = (R.hflags_seen & IMUQ_HEADING_FLAG_VALID) && (R.hflags_seen & IMUQ_HEADING_FLAG_DISTURBED);
+            printf("q16_mag: the heading's flags raised over the run 0x%02" PRIx32 " (%s)\n", R.hflags_seen,
+                   ok ? "the field accepted, the magnet flagged" : "the field never accepted or the magnet missed");
+            if (!ok) bad = 1;
         }
         printf("stack high-water mark %u B (SP from 0x%04x down to 0x%04x; %s core)\n",
                (unsigned)(R.sp_top - R.sp_min), R.sp_top, R.sp_min, R.core);
