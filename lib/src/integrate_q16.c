@@ -13,6 +13,17 @@
 #define TAN_C2 INT32_C(143165577) /* FX_C(2.0 / 15.0, 30) */
 #define TAN_C3 INT32_C(57947971) /* FX_C(17.0 / 315.0, 30) */
 
+/* round(a b / 2^n) (fx_mulr), round(a b / 2^30): out of line on ARMv6-M and AVR (flash; the steps that use them
+ * are the long ones, the renormalisations and the large turns, and the normalisation), inline elsewhere */
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
+#define MULR_FN static __attribute__((noinline))
+#else
+#define MULR_FN FX_INLINE
+#endif
+MULR_FN int32_t mulr30(int32_t a, int32_t b) { return fx_mulr(a, b, 30); }
+MULR_FN int32_t mulr_n(int32_t a, int32_t b, unsigned n) { return fx_mulr(a, b, n); }
+
+
 void imuq_fx_normalize4(int32_t q[4])
 {
     uint32_t mag[4], m = 0;
@@ -41,11 +52,11 @@ void imuq_fx_normalize4(int32_t q[4])
         else if (x >= Q28_ONE / 2) y = INT32_C(322122547); /* FX_C(1.2, 28) */
         else y = INT32_C(456340275); /* FX_C(1.7, 28) */
         for (k = 0; k < 6; k++) {
-            int32_t xy2 = fx_mulr(fx_mulr(x, y, 28), y, 28);
-            y = fx_mulr(y, 3 * Q28_ONE - xy2, 29);
+            int32_t xy2 = mulr_n(mulr_n(x, y, 28), y, 28);
+            y = mulr_n(y, 3 * Q28_ONE - xy2, 29);
         }
         for (i = 0; i < 4; i++) {
-            int32_t v = fx_mulr((int32_t)mag[i], y, 28);
+            int32_t v = mulr_n((int32_t)mag[i], y, 28);
             q[i] = neg[i] ? -v : v;
         }
     }
@@ -114,16 +125,15 @@ FX_INLINE int32_t half_angle(int32_t rate, int32_t d, uint32_t *res)
 static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_us)
 {
     int32_t h[3], t[3], q[4], n2r, sc, f, d;
-    uint32_t hmax;
+    const int32_t r[3] = {rate.x, rate.y, rate.z};
+    uint32_t hmax = 0;
     int64_t acc;
     int i, j, big;
     d = (int32_t)((fx_umul64(dt_us, DT_SCALE) + (1u << 14)) >> 15); /* dt_us <= 10000: < 2^30 */
-    h[0] = half_angle(rate.x, d, &s->res[0]);
-    h[1] = half_angle(rate.y, d, &s->res[1]);
-    h[2] = half_angle(rate.z, d, &s->res[2]);
-    hmax = fx_uabs(h[0]);
-    if (fx_uabs(h[1]) > hmax) hmax = fx_uabs(h[1]);
-    if (fx_uabs(h[2]) > hmax) hmax = fx_uabs(h[2]);
+    for (i = 0; i < 3; i++) { /* one expansion of the product (flash), the axes in turn */
+        h[i] = half_angle(r[i], d, &s->res[i]);
+        if (fx_uabs(h[i]) > hmax) hmax = fx_uabs(h[i]);
+    }
     big = hmax >= (UINT32_C(1) << 19);
     n2r = 0;
     f = 0;
@@ -131,8 +141,8 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
         acc = 0;
         for (i = 0; i < 3; i++) acc += fx_smul64(h[i], h[i]);
         n2r = fx_round64(acc, 30); /* |h|^2 */
-        f = fx_mulr(n2r, TAN_C1 + fx_mulr(n2r, TAN_C2 + fx_mulr(n2r, TAN_C3, 30), 30), 30);
-        for (i = 0; i < 3; i++) t[i] = h[i] + fx_mulr(h[i], f, 30);
+        f = mulr30(n2r, TAN_C1 + mulr30(n2r, TAN_C2 + mulr30(n2r, TAN_C3)));
+        for (i = 0; i < 3; i++) t[i] = h[i] + mulr30(h[i], f);
     } else if (big) {
         /* 2^-11 .. 2^-7 rad: f = |h|^2 / 3 (the h^4 and h^6 terms add < 0.1 LSB) from 16-bit products: h >> 15
          * (<= 2^8) squared, f < 2^15 (Q30); h f from h >> 8 (< 2^15) and f >> 1: Q22 x Q29 = Q51 -> Q30 */
@@ -164,12 +174,12 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
             for (j = 0; j < 4; j++) acc += fx_smul64(q[j], q[j]);
             n2r = fx_round64(acc, 30);
             sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2r) >> 1);
-            for (j = 0; j < 4; j++) q[j] = fx_mulr(q[j], sc, 30);
+            for (j = 0; j < 4; j++) q[j] = mulr30(q[j], sc);
             if (n2r - Q30_ONE < (INT32_C(1) << 16) && Q30_ONE - n2r < (INT32_C(1) << 16)) break;
         }
     } else if (big) {
-        int32_t u = n2r + 2 * fx_mulr(n2r, f, 30);
-        int32_t dl = fx_round32(fx_round32(u, 1) - fx_mulr(fx_mulr(u, u, 30), 3 * (Q30_ONE / 8), 30), 6);
+        int32_t u = n2r + 2 * mulr30(n2r, f);
+        int32_t dl = fx_round32(fx_round32(u, 1) - mulr30(mulr30(u, u), 3 * (Q30_ONE / 8)), 6);
         for (j = 0; j < 4; j++) q[j] -= fx_round32(fx_round32(q[j], 15) * dl, 9);
     }
     for (i = 0; i < 4; i++) s->q[i] = q[i];
