@@ -285,24 +285,12 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->smax30 = ratio(s.scale_max_ppm, 30, 1000000u);
     imuq_integrate_init_q16(&f->gyr, imuq_quat_identity_q16());
     f->acc[0] = Q30_ONE; f->acc[1] = f->acc[2] = f->acc[3] = 0;
-    for (i = 0; i < 3; i++) {
-        f->lp_v[i] = f->lp_y[i] = 0;
-        f->rg_y[i] = f->ra_y[i] = 0;
-        f->b25[i] = f->k30[i] = 0;
-        f->accel[i] = 0;
-        f->cal_sum[i] = 0;
+    { /* everything after q_acc starts at zero (the latched blocks' copies too), as bytes (one loop, flash) */
+        unsigned char *z = (unsigned char *)f + offsetof(imuq_ahrs_q16_t, lp_v);
+        size_t k;
+        for (k = 0; k < sizeof *f - offsetof(imuq_ahrs_q16_t, lp_v); k++) z[k] = 0;
     }
-    f->rinv = 0;
-    f->ms_g = f->ms_a = f->ms_l = 0;
-    for (i = 0; i < 12; i++) f->p[i] = 0;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 || s.scale_sigma_init_ppm ? Q30_ONE : 0;
-    for (i = 0; i < 14; i++) f->h_v[i] = f->h_y[i] = 0;
-    for (i = 0; i < 6; i++) f->sc[i] = 0;
-    f->sc_e = 0;
-    f->sc_s = 0;
-    sums_reset_sub(f);
-    sums_reset_est(f);
-    f->cal_moved = 0;
 }
 
 /* ---- phases (the same in ahrs_f32.c) ---- */

@@ -125,15 +125,16 @@ FX_INLINE int32_t half_angle(int32_t rate, int32_t d, uint32_t *res)
 static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_us)
 {
     int32_t h[3], t[3], q[4], n2r, sc, f, d;
-    const int32_t r[3] = {rate.x, rate.y, rate.z};
-    uint32_t hmax = 0;
+    uint32_t hmax;
     int64_t acc;
     int i, j, big;
     d = (int32_t)((fx_umul64(dt_us, DT_SCALE) + (1u << 14)) >> 15); /* dt_us <= 10000: < 2^30 */
-    for (i = 0; i < 3; i++) { /* one expansion of the product (flash), the axes in turn */
-        h[i] = half_angle(r[i], d, &s->res[i]);
-        if (fx_uabs(h[i]) > hmax) hmax = fx_uabs(h[i]);
-    }
+    h[0] = half_angle(rate.x, d, &s->res[0]);
+    h[1] = half_angle(rate.y, d, &s->res[1]);
+    h[2] = half_angle(rate.z, d, &s->res[2]);
+    hmax = fx_uabs(h[0]);
+    if (fx_uabs(h[1]) > hmax) hmax = fx_uabs(h[1]);
+    if (fx_uabs(h[2]) > hmax) hmax = fx_uabs(h[2]);
     big = hmax >= (UINT32_C(1) << 19);
     n2r = 0;
     f = 0;
@@ -178,8 +179,8 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
             if (n2r - Q30_ONE < (INT32_C(1) << 16) && Q30_ONE - n2r < (INT32_C(1) << 16)) break;
         }
     } else if (big) {
-        int32_t u = n2r + 2 * mulr30(n2r, f);
-        int32_t dl = fx_round32(fx_round32(u, 1) - mulr30(mulr30(u, u), 3 * (Q30_ONE / 8)), 6);
+        int32_t u = n2r + 2 * fx_mulr(n2r, f, 30);
+        int32_t dl = fx_round32(fx_round32(u, 1) - fx_mulr(fx_mulr(u, u, 30), 3 * (Q30_ONE / 8), 30), 6);
         for (j = 0; j < 4; j++) q[j] -= fx_round32(fx_round32(q[j], 15) * dl, 9);
     }
     for (i = 0; i < 4; i++) s->q[i] = q[i];
