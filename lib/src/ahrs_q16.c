@@ -206,13 +206,35 @@ FX_INLINE void renorm_q30(int32_t q[4])
     if (renorm_near_q30(q)) imuq_fx_normalize4(q);
 }
 
-/* Hamilton product a (x) b of Q30 quaternions, rounded: p[i] = sum_k sign a[ia] b[ib] (a table, for flash) */
+/* The Hamilton product a (x) b as a table: p[i] = sum_k sign a[ia] b[ib] (for flash) */
+static const signed char T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
+                                       {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
+                                       {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
+                                       {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
+/* a (x) b of 16-bit quaternions (|a|, |b| <= 2^15 in value, near unit length) in 32 bits, exactly: every partial
+ * sum is at most |a| |b| < 2^31 (Cauchy-Schwarz), so the order of the sum does not matter */
+static void qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4])
+{
+    int i, k;
+    for (i = 0; i < 4; i++) {
+        int32_t acc = 0;
+        for (k = 0; k < 4; k++) {
+            int32_t t = a[T[i][k][0]] * b[T[i][k][1]];
+            acc += T[i][k][2] > 0 ? t : -t;
+        }
+        p[i] = acc;
+    }
+}
+/* q (Q30) rounded to Q15 */
+static void q30_to_q15(const int32_t q[4], int32_t r[4])
+{
+    int i;
+    for (i = 0; i < 4; i++) r[i] = fx_round32(q[i], 15);
+}
+
+/* Hamilton product a (x) b of Q30 quaternions, rounded */
 static void qmul_q30(const int32_t a[4], const int32_t b[4], int32_t p[4])
 {
-    static const signed char T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
-                                           {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
-                                           {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
-                                           {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
     int i, k;
     for (i = 0; i < 4; i++) {
         int64_t acc = 0;
@@ -420,27 +442,24 @@ PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
  * accelerometer, nothing saturated and both mean squares are below their thresholds. */
 PHASE uint32_t phase_rest(imuq_ahrs_q16_t *f, uint32_t fl)
 {
-    uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na, dg = 0, da = 0;
+    uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na;
     fac_t k = factor(f, t, 4);
-    int i, still, seed = f->core.rest_seed;
+    int i, s, still, seed = f->core.rest_seed;
     f->core.rest_seed = 0;
-    for (i = 0; i < 3; i++) {
-        int32_t m = sat32((int64_t)mean32(f->g_sum[i], n) * 64); /* rate25 */
-        if (seed) f->rg_y[i] = m;
-        int32_t d = sat_sub(m, f->rg_y[i]);
-        dg += dev2(d, 9);
-        f->rg_y[i] = sat_add(f->rg_y[i], fac_mul(d, k));
-    }
-    f->ms_g = seed ? 0u : ms_step(f->ms_g, q26_to_q32(dg), k);
-    if (na > 0) {
+    for (s = 0; s < 2; s++) { /* 0: the gyro (rate25 from the Q19 sums), 1: the accelerometer (g Q16; na > 0) */
+        const int32_t *sum = s ? f->a_sum : f->g_sum;
+        int32_t *y = s ? f->ra_y : f->rg_y;
+        uint32_t cnt = s ? na : n, dv = 0, *ms = s ? &f->ms_a : &f->ms_g;
+        if (cnt == 0) break;
         for (i = 0; i < 3; i++) {
-            int32_t m = mean32(f->a_sum[i], na); /* g Q16 */
-            if (seed) f->ra_y[i] = m;
-            int32_t d = sat_sub(m, f->ra_y[i]);
-            da += dev2(d, 0);
-            f->ra_y[i] = sat_add(f->ra_y[i], fac_mul(d, k));
+            int32_t m = mean32(sum[i], cnt);
+            if (!s) m = sat32((int64_t)m * 64);
+            if (seed) y[i] = m;
+            int32_t d = sat_sub(m, y[i]);
+            dv += dev2(d, s ? 0u : 9u);
+            y[i] = sat_add(y[i], fac_mul(d, k));
         }
-        f->ms_a = seed ? 0u : ms_step(f->ms_a, q26_to_q32(da), k);
+        *ms = seed ? 0u : ms_step(*ms, q26_to_q32(dv), k);
     }
     still = na == n && !(f->core.sub_flags & IMUQ_AHRS_FLAG_GYRO_SATURATED) && f->ms_g < f->rest_g2 &&
             f->ms_a < f->rest_a2;
@@ -554,22 +573,18 @@ PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
     for (i = 0; i < 3; i++) d[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
     if (d[0] < SMALL_TURN && d[0] > -SMALL_TURN && d[1] < SMALL_TURN && d[1] > -SMALL_TURN && d[2] < SMALL_TURN &&
         d[2] > -SMALL_TURN && dot > 0) {
-        int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
-        int32_t t0, t1, t2, t3;
+        int32_t q15[4], c25[4], t4[4];
         for (i = 0; i < 3; i++) d[i] = rnd32(d[i], 5); /* Q25 */
         for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
             int j = CYC[i + 1], m = CYC[i + 2];
             c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
         }
-        for (i = 0; i < 3; i++) n[i] = rnd32(c[i], 5); /* c in Q25 */
-        t0 = -(x * n[0] + y * n[1] + zz * n[2]);
-        t1 = w * n[0] + y * n[2] - zz * n[1];
-        t2 = w * n[1] - x * n[2] + zz * n[0];
-        t3 = w * n[2] + x * n[1] - y * n[0];
-        q[0] = sat_add(q[0], rnd32(t0, 10));
-        q[1] = sat_add(q[1], rnd32(t1, 10));
-        q[2] = sat_add(q[2], rnd32(t2, 10));
-        q[3] = sat_add(q[3], rnd32(t3, 10));
+        c25[0] = 0;
+        for (i = 0; i < 3; i++) c25[i + 1] = rnd32(c[i], 5); /* c in Q25 */
+        /* q (x) (0, c): the Q15 quaternion times c (Q25), Q40 -> Q30 */
+        q30_to_q15(q, q15);
+        qmul_i32(q15, c25, t4);
+        for (i = 0; i < 4; i++) q[i] = sat_add(q[i], rnd32(t4[i], 10));
         return 0;
     }
     t->dot = dot;
@@ -781,18 +796,14 @@ PHASE int est_finish(imuq_ahrs_q16_t *f)
  * root in Q16 by two integer square roots (floor), w rounded to nearest; no level yet (ms_l = 0): w_rest. */
 PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
 {
-    const int32_t *a = f->acc, *b = f->gyr.q;
-    int32_t aw = rnd32(a[0], 15), ax = rnd32(a[1], 15), ay = rnd32(a[2], 15), az = rnd32(a[3], 15);
-    int32_t bw = rnd32(b[0], 15), bx = rnd32(b[1], 15), by = rnd32(b[2], 15), bz = rnd32(b[3], 15);
     int64_t tr = 0, zpz = 0;
-    int32_t q[4], r[3];
+    int32_t a[4], b[4], q[4], r[3];
     int i, j;
-    /* q_acc (x) q_gyr in Q30: 16x16 products; both near unit length (renormalised to 2^-16), so every partial
-     * sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
-    q[0] = aw * bw - ax * bx - ay * by - az * bz;
-    q[1] = aw * bx + ax * bw + ay * bz - az * by;
-    q[2] = aw * by - ax * bz + ay * bw + az * bx;
-    q[3] = aw * bz + ax * by - ay * bx + az * bw;
+    /* q_acc (x) q_gyr in Q30: 16x16 products of the Q15-rounded quaternions; both near unit length (renormalised
+     * to 2^-16), so every partial sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
+    q30_to_q15(f->acc, a);
+    q30_to_q15(f->gyr.q, b);
+    qmul_i32(a, b, q);
     rot_row_q15(q, 2, r);
     for (i = 0; i < 3; i++) {
         int64_t pz = 0;
