@@ -551,11 +551,11 @@ PHASE void incl_arc(int32_t q[4], turn_q16_t *t)
 }
 
 /* the inclination's second step: the correction from the low-pass's direction; returns 1 when it is a large turn
- * (incl_arc is due, with *t), 0 when done (a small turn applied, or no direction) */
+ * (incl_arc is due, with *t), 2 a small one (incl_small is due), 0 when there is no direction */
 PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
 {
-    int32_t *n = t->n, *z = t->z, *c = t->c, d[3], dot, *q = f->acc;
-    int i;
+    int32_t *n = t->n, *z = t->z, *c = t->c, dot, *q = f->acc;
+    int i, small;
     f->core.incl_pend = 0;
     up_q15(q, z);
     if (f->rinv != 0) {
@@ -568,27 +568,34 @@ PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
         if (m <= (UINT32_C(1) << 20)) return 0; /* |y| <= 1/32 g: no direction */
         for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
     }
-    /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out) */
+    /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out), kept in c for incl_small */
     dot = sat_add(sat_add(mul_q15(n[0], z[0]), mul_q15(n[1], z[1])), mul_q15(n[2], z[2]));
-    for (i = 0; i < 3; i++) d[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
-    if (d[0] < SMALL_TURN && d[0] > -SMALL_TURN && d[1] < SMALL_TURN && d[1] > -SMALL_TURN && d[2] < SMALL_TURN &&
-        d[2] > -SMALL_TURN && dot > 0) {
-        int32_t q15[4], c25[4], t4[4];
-        for (i = 0; i < 3; i++) d[i] = rnd32(d[i], 5); /* Q25 */
-        for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
-            int j = CYC[i + 1], m = CYC[i + 2];
-            c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
-        }
-        c25[0] = 0;
-        for (i = 0; i < 3; i++) c25[i + 1] = rnd32(c[i], 5); /* c in Q25 */
-        /* q (x) (0, c): the Q15 quaternion times c (Q25), Q40 -> Q30 */
-        q30_to_q15(q, q15);
-        qmul_i32(q15, c25, t4);
-        for (i = 0; i < 4; i++) q[i] = sat_add(q[i], rnd32(t4[i], 10));
-        return 0;
+    small = dot > 0;
+    for (i = 0; i < 3; i++) {
+        c[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
+        if (c[i] >= SMALL_TURN || c[i] <= -SMALL_TURN) small = 0;
     }
     t->dot = dot;
-    return 1;
+    return small ? 2 : 1;
+}
+
+/* a small turn (d in t->c, Q30): c = d x z_I / 2 (d in Q25), q_acc <- q_acc + q_acc (x) (0, c) (the Q15 quaternion
+ * times c in Q25, 16x16 products, Q40 -> Q30) */
+PHASE void incl_small(int32_t q[4], turn_q16_t *t)
+{
+    const int32_t *z = t->z;
+    int32_t *c = t->c, d[3], q15[4], c25[4], t4[4];
+    int i;
+    for (i = 0; i < 3; i++) d[i] = rnd32(c[i], 5); /* Q25 */
+    for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
+        int j = CYC[i + 1], m = CYC[i + 2];
+        c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
+    }
+    c25[0] = 0;
+    for (i = 0; i < 3; i++) c25[i + 1] = rnd32(c[i], 5); /* c in Q25 */
+    q30_to_q15(q, q15);
+    qmul_i32(q15, c25, t4);
+    for (i = 0; i < 4; i++) q[i] = sat_add(q[i], rnd32(t4[i], 10));
 }
 
 /* the inclination's two steps (part 0: the low-pass, 1: the turn: small, or the arc; then the correction into the
@@ -599,7 +606,9 @@ static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part, turn_q1
     int i;
     if (part == 0) { incl_lowpass(f, fl); return; }
     for (i = 0; i < 3; i++) t->c[i] = 0;
-    if (incl_turn(f, t)) incl_arc(f->acc, t);
+    i = incl_turn(f, t);
+    if (i == 1) incl_arc(f->acc, t);
+    else if (i == 2) incl_small(f->acc, t);
     for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(t->c[i], t->c[i])); /* c reaches 2^30: 2c saturated */
 }
 
@@ -677,8 +686,9 @@ static int32_t times_t(int32_t v30, uint32_t t_us)
  * correction rate (rows x, y of R_acc phi / T) in motion, the low-passed gyro at rest. */
 static int est_slow(uint32_t fl) { return (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0; }
 static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED)); }
-/* 10^6 / T (T in us) in Q20, one 64/32 division: < 2^30 for T >= 1 ms */
-static int64_t per_t(uint32_t t_us) { return (int64_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us); }
+/* 10^6 / T (T in us) in Q20, one 64/32 division: at most 2^30 for T >= 1 ms (an estimator block is at least
+ * inclination_period_us >= 1 ms long, or has ~2000 samples of at least 1 us each), so it fits int32 */
+static int32_t per_t(uint32_t t_us) { return (int32_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us); }
 
 /* regressor row i, the 16-bit formats of its low-passes: bias entries Q15 (entries of a rotation), scale entries
  * rad/s Q10 (+-32), its product with the estimate rad/s Q15 (|bias| <= 50 deg/s); in two halves: part 0 the bias
@@ -746,20 +756,19 @@ typedef struct {
  * e = -phi_E / T + LP(H x) - LP(H) x (rate25; phi_E = R_acc phi, rad Q30), normalised Q20 and clipped */
 PHASE void est_measure(imuq_ahrs_q16_t *f, int i, meas_q16_t *ms)
 {
-    int64_t kt = per_t(f->core.pend_est_time);
-    int32_t *h20 = ms->h20, ra[3];
+    int32_t kt = per_t(f->core.pend_est_time), *h20 = ms->h20, ra[3];
     int j, m;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
-        int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
+        int64_t wv = rnd64(smul(f->wr20, kt), 20) + rnd32(f->sr30, 10);
         int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), f->inv_sb), 20);
         for (j = 0; j < 6; j++) h20[j] = j == i ? (INT32_C(1) << 20) : 0;
         ms->e20 = clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30);
         ms->w20 = wv;
     } else {
-        int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
+        int64_t wv = rnd64(smul(f->wm20, kt), 20) + rnd32(f->sm30, 10), pe = 0, e;
         rot_row_q15(f->acc, i, ra);
         for (m = 0; m < 3; m++) pe += mul_q15(f->phi_p[m], ra[m]);
-        e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
+        e = -rnd64(smul(sat32(pe), kt), 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
         for (j = 0; j < 3; j++) {
             e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
             e -= rnd64(smul(f->h_y[6 * i + 3 + j], f->k30[j]), 15);
