@@ -566,7 +566,10 @@ PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
         if (m <= (UINT32_C(1) << 20)) return 0; /* |y| <= 1/32 g: no direction */
-        for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
+        for (i = 0; i < 3; i++) { /* y 2^30 / m truncated, as sign and magnitude (an unsigned 64-bit division) */
+            uint64_t u = ((uint64_t)fx_uabs(f->lp_y[i]) << 30) / m;
+            n[i] = sat32(f->lp_y[i] < 0 ? -(int64_t)u : (int64_t)u);
+        }
     }
     /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out), kept in c for incl_small */
     dot = sat_add(sat_add(mul_q15(n[0], z[0]), mul_q15(n[1], z[1])), mul_q15(n[2], z[2]));

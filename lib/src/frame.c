@@ -1,6 +1,8 @@
 /* imuq wire protocol codec: CRC-16/CCITT-FALSE, COBS framing, incremental decoder, typed payloads, text lines. */
 #include "imuq/frame.h"
 
+#include <stddef.h>
+
 /* ---- CRC-16/CCITT-FALSE, bitwise (no table: 0 bytes of RAM/flash for tables on the M0) ---------------------- */
 uint16_t imuq_crc16_update(uint16_t crc, const uint8_t *data, size_t len)
 {
@@ -440,41 +442,42 @@ int imuq_unpack_raw(const uint8_t *p, size_t len, imuq_raw_sample_t *r)
     return 0;
 }
 
+/* n consecutive 32-bit members of a struct from the first's address (unsigned or two's complement int32: the same
+ * bytes), little-endian (one loop, flash) */
+static void put_words(uint8_t *out, const void *first, unsigned n)
+{
+    const unsigned char *b = (const unsigned char *)first;
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        imuq_put_u32le(&out[4u * i], *(const uint32_t *)(const void *)(b + 4u * i));
+    }
+}
+/* the runs put_words takes are without padding */
+typedef char imuq_status_runs_check[(offsetof(imuq_status_t, gyro_bias) - offsetof(imuq_status_t, t_us) == 16u &&
+                                     offsetof(imuq_status_t, gyro_bias.z) - offsetof(imuq_status_t, t_us) == 24u &&
+                                     offsetof(imuq_losses_t, missed_samples) == 20u &&
+                                     offsetof(imuq_status_t, mag_cal) - offsetof(imuq_status_t, mag_samples) == 16u &&
+                                     sizeof(int32_t) == 4u)
+                                        ? 1
+                                        : -1];
+
 size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap)
 {
     size_t len = s->has_losses ? (s->has_mag ? IMUQ_STATUS_MAG_LEN : IMUQ_STATUS_LEN) : IMUQ_STATUS_V1_LEN;
-    unsigned i;
     if (cap < len) {
         return 0;
     }
-    imuq_put_u32le(&out[0], s->t_us);
-    imuq_put_u32le(&out[4], s->dropped_frames);
-    imuq_put_u32le(&out[8], s->i2c_errors);
-    imuq_put_u32le(&out[12], s->samples);
-    put_i32(&out[16], s->gyro_bias.x);
-    put_i32(&out[20], s->gyro_bias.y);
-    put_i32(&out[24], s->gyro_bias.z);
+    put_words(out, &s->t_us, 7u); /* t_us .. samples, gyro_bias */
     imuq_put_u16le(&out[28], s->filter_flags);
     out[30] = s->sensor;
     out[31] = s->state;
     if (s->has_losses) {
-        imuq_put_u32le(&out[32], s->losses.rx_overruns);
-        imuq_put_u32le(&out[36], s->losses.cmd_errors);
-        imuq_put_u32le(&out[40], s->losses.cmd_oversize);
-        imuq_put_u32le(&out[44], s->losses.cmd_dropped);
-        imuq_put_u32le(&out[48], s->losses.cmd_received);
-        imuq_put_u32le(&out[52], s->losses.missed_samples);
+        put_words(&out[32], &s->losses.rx_overruns, 6u);
         if (s->has_mag) {
             out[56] = s->mag_sensor;
             out[57] = 0;
             imuq_put_u16le(&out[58], s->heading_flags);
-            imuq_put_u32le(&out[60], s->mag_samples);
-            imuq_put_u32le(&out[64], s->mag_overflows);
-            imuq_put_u32le(&out[68], s->mag_skipped);
-            imuq_put_u32le(&out[72], s->mag_errors);
-            for (i = 0; i < 12u; i++) {
-                put_i32(&out[76u + 4u * i], s->mag_cal[i]);
-            }
+            put_words(&out[60], &s->mag_samples, 16u); /* the counters, mag_cal */
         }
     }
     return len;
