@@ -42,11 +42,12 @@ static void load_segment(mpu6050_model_t *m)
         mag = (mag + (1u << 25)) >> 26;
         h[i] = r < 0 ? -(int32_t)mag : (int32_t)mag;
     }
-    /* dq = (cos eta, sin(eta)/eta * h), eta = |h| <= 0.0175: series to eta^4 (next terms < 2^-40). */
-    int32_t e2 = mulq30(h[0], h[0]) + mulq30(h[1], h[1]) + mulq30(h[2], h[2]);
-    int32_t e4 = mulq30(e2, e2);
-    m->dq[0] = ONE_Q30 - e2 / 2 + e4 / 24;
-    int32_t s_ = ONE_Q30 - e2 / 6 + e4 / 120;
+    /* dq = (cos eta, sin(eta)/eta * h), eta = |h| <= 0.0175: series to eta^4 (next terms < 2^-40). e2, e4 >= 0:
+     * unsigned divisions (the same quotients; no signed division helper linked) */
+    uint32_t e2 = (uint32_t)(mulq30(h[0], h[0]) + mulq30(h[1], h[1]) + mulq30(h[2], h[2]));
+    uint32_t e4 = (uint32_t)mulq30((int32_t)e2, (int32_t)e2);
+    m->dq[0] = ONE_Q30 - (int32_t)(e2 / 2u) + (int32_t)(e4 / 24u);
+    int32_t s_ = ONE_Q30 - (int32_t)(e2 / 6u) + (int32_t)(e4 / 120u);
     for (unsigned i = 0; i < 3u; i++) {
         m->dq[1 + i] = mulq30(h[i], s_);
     }
@@ -184,16 +185,18 @@ static void latch_sample(mpu6050_model_t *m)
     const sim_segment_t *s = &m->profile->segments[m->rate_seg];
     int32_t rate[3];
     for (unsigned i = 0; i < 3u; i++) {
-        const int32_t n = m->rate_n, v = m->rate_sum[i];
-        rate[i] = n <= 1 ? (n == 1 ? v : s->rate_mdps[i]) : (v >= 0 ? (v + n / 2) / n : -((-v + n / 2) / n));
+        const uint32_t n = m->rate_n; /* the mean as sign and magnitude: unsigned divisions */
+        const int32_t v = m->rate_sum[i];
+        const uint32_t mag = ((v >= 0 ? (uint32_t)v : 0u - (uint32_t)v) + n / 2u) / (n > 1u ? n : 1u);
+        rate[i] = n <= 1u ? (n == 1u ? v : s->rate_mdps[i]) : (v >= 0 ? (int32_t)mag : -(int32_t)mag);
         m->rate_sum[i] = 0;
     }
     m->rate_n = 0;
     /* zero-rate output still settling after wake-up: MPU6050_MODEL_SETTLE_MDPS decaying linearly to 0 */
     int32_t settle = 0;
     if (m->awake_ms < MPU6050_MODEL_SETTLE_MS) {
-        settle = MPU6050_MODEL_SETTLE_MDPS * (int32_t)(MPU6050_MODEL_SETTLE_MS - m->awake_ms) /
-                 (int32_t)MPU6050_MODEL_SETTLE_MS;
+        settle = (int32_t)((uint32_t)MPU6050_MODEL_SETTLE_MDPS * (MPU6050_MODEL_SETTLE_MS - m->awake_ms) /
+                           MPU6050_MODEL_SETTLE_MS);
     }
     /* counts along the body axes (rounded, noised), then into the registers of the sensor axes they lie along */
     int32_t acc[3], gyr[3];

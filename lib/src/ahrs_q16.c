@@ -483,7 +483,7 @@ BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3]
     dz = rnd32(dz, 15);
     z2 = (uint32_t)(dz * dz);
     d2 = d2 > z2 ? d2 - z2 : 0u;
-    kn = INT32_MAX / (int32_t)imuq_ahrs_core_lin_n(&f->core);
+    kn = (int32_t)(UINT32_C(0x7FFFFFFF) / imuq_ahrs_core_lin_n(&f->core)); /* lin_n >= 1: unsigned division */
     f->ms_l = ms_step(f->ms_l, d2 << 2, fac_make(k31 > kn ? k31 : kn, 31));
 }
 
