@@ -243,7 +243,8 @@ static void calibration_close(app_t *a, uint32_t t_us)
 /* A fresh filter: the default settings with the sensor's ranges, identity attitude, zero bias. */
 static void filter_start(app_t *a)
 {
-    imuq_ahrs_settings_t s = imuq_ahrs_settings_default_value;
+    imuq_ahrs_settings_t s;
+    imuq_ahrs_settings_default(&s);
     s.gyro_range = (imuq_gyro_range_t)a->cfg.gyro_fs;
     s.accel_range = (imuq_accel_range_t)a->cfg.accel_fs;
     FW_AHRS(init)(&a->ahrs, &s);

@@ -122,7 +122,13 @@ bool link_next_command(link_t *l, link_cmd_t *c)
         return false;
     }
     COMPILER_BARRIER();
-    *c = l->cmds[tail & (LINK_CMD_QUEUE - 1u)];
+    { /* *c = the queued command, byte by byte (no memcpy linked for it) */
+        const unsigned char *from = (const unsigned char *)&l->cmds[tail & (LINK_CMD_QUEUE - 1u)];
+        unsigned char *to = (unsigned char *)c;
+        for (size_t k = 0; k < sizeof *c; k++) {
+            to[k] = from[k];
+        }
+    }
     COMPILER_BARRIER();
     l->cmd_tail = (uint8_t)(tail + 1u);
     return true;

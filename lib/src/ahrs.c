@@ -4,7 +4,15 @@
 
 const imuq_ahrs_settings_t imuq_ahrs_settings_default_value = IMUQ_AHRS_SETTINGS_DEFAULT;
 
-void imuq_ahrs_settings_default(imuq_ahrs_settings_t *s) { *s = imuq_ahrs_settings_default_value; }
+void imuq_ahrs_settings_default(imuq_ahrs_settings_t *s) { imuq_ahrs_settings_copy(s, &imuq_ahrs_settings_default_value); }
+/* byte by byte (no memcpy for the struct copy on small targets: none else needs it) */
+void imuq_ahrs_settings_copy(imuq_ahrs_settings_t *d, const imuq_ahrs_settings_t *s)
+{
+    unsigned char *o = (unsigned char *)d;
+    const unsigned char *i = (const unsigned char *)s;
+    size_t k;
+    for (k = 0; k < sizeof *d; k++) o[k] = i[k];
+}
 size_t imuq_ahrs_settings_size(void) { return sizeof(imuq_ahrs_settings_t); }
 
 static uint32_t clampu(uint32_t v, uint32_t lo, uint32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }

@@ -47,6 +47,8 @@ uint32_t imuq_ahrs_core_average(imuq_ahrs_core_t *c);
 /* Linear-acceleration level, once per inclination block: counts the blocks in it (saturating at 65535) and
  * returns the count including this one: its low-pass is their running mean until that is shorter than tau_acc. */
 uint32_t imuq_ahrs_core_lin_n(imuq_ahrs_core_t *c);
+/* *d = *s (settings; a byte loop, no memcpy) */
+void imuq_ahrs_settings_copy(imuq_ahrs_settings_t *d, const imuq_ahrs_settings_t *s);
 /* Rest timer, once per inclination block: still over the block (block_us) -> AT_REST once still for
  * rest_time_us in a row. */
 uint32_t imuq_ahrs_core_rest(imuq_ahrs_core_t *c, uint32_t fl, int still, uint32_t block_us);

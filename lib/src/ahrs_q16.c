@@ -263,10 +263,11 @@ static void sums_reset_est(imuq_ahrs_q16_t *f);
 
 void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
 {
-    imuq_ahrs_settings_t s = sp != NULL ? *sp : imuq_ahrs_settings_default_value;
+    imuq_ahrs_settings_t s;
     uint64_t sb2, sm2, sr2, sw2;
     uint32_t gq;
     int i;
+    imuq_ahrs_settings_copy(&s, sp != NULL ? sp : &imuq_ahrs_settings_default_value);
     imuq_ahrs_settings_clamp(&s);
     imuq_ahrs_core_reset(&f->core, &s);
     f->w_acc = (uint32_t)ratio((uint32_t)SQRT2_Q16, 24, s.tau_acc_us); /* sqrt2 (Q16) x 2^24 / tau: Q40 */
