@@ -284,6 +284,39 @@ static int16_t get_i16(const uint8_t *p)
     return i16_of_u16(imuq_get_u16le(p));
 }
 
+/* the bytes of member m of the struct *p (of type T) */
+#define AT(p, T, m) ((const unsigned char *)(p) + offsetof(T, m))
+/* n consecutive 32-bit members of a struct from the first's bytes b (AT: the struct's address + offsetof; unsigned
+ * or two's complement int32: the same bytes), little-endian (one loop, flash) */
+static void put_words(uint8_t *out, const unsigned char *b, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        imuq_put_u32le(&out[4u * i], *(const uint32_t *)(const void *)(b + 4u * i));
+    }
+}
+/* the runs put_words takes are without padding */
+typedef char imuq_status_runs_check[(offsetof(imuq_status_t, gyro_bias) - offsetof(imuq_status_t, t_us) == 16u &&
+                                     offsetof(imuq_status_t, gyro_bias.z) - offsetof(imuq_status_t, t_us) == 24u &&
+                                     offsetof(imuq_losses_t, missed_samples) == 20u &&
+                                     offsetof(imuq_status_t, mag_cal) - offsetof(imuq_status_t, mag_samples) == 16u &&
+                                     sizeof(int32_t) == 4u)
+                                        ? 1
+                                        : -1];
+
+/* n consecutive 16-bit members (int16_t) from the first's bytes b, little-endian */
+static void put_halves(uint8_t *out, const unsigned char *b, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        put_i16(&out[2u * i], *(const int16_t *)(const void *)(b + 2u * i));
+    }
+}
+typedef char imuq_raw_hello_runs_check[(offsetof(imuq_raw_sample_t, mz) - offsetof(imuq_raw_sample_t, ax) == 16u &&
+                                        offsetof(imuq_hello_t, arith) - offsetof(imuq_hello_t, protocol_version) == 7u)
+                                           ? 1
+                                           : -1];
+
 /* ---- typed payloads -------------------------------------------------------------------------------------- */
 size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
 {
@@ -292,14 +325,9 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
     if (cap < IMUQ_HELLO_LEN + blen + (h->has_mag_info ? IMUQ_HELLO_MAG_LEN : 0u)) {
         return 0;
     }
-    out[0] = h->protocol_version;
-    out[1] = h->fw_major;
-    out[2] = h->fw_minor;
-    out[3] = h->fw_patch;
-    out[4] = h->sensor_id;
-    out[5] = h->gyro_range;
-    out[6] = h->accel_range;
-    out[7] = h->arith;
+    for (i = 0; i < 8u; i++) { /* protocol_version .. arith */
+        out[i] = AT(h, imuq_hello_t, protocol_version)[i];
+    }
     imuq_put_u16le(&out[8], h->sample_rate_hz);
     imuq_put_u16le(&out[10], h->output_rate_hz);
     imuq_put_u16le(&out[12], h->frame_mask);
@@ -315,9 +343,7 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
         imuq_put_u16le(&m[2], h->mag_rate_hz);
         imuq_put_u16le(&m[4], h->mag_num);
         imuq_put_u16le(&m[6], h->mag_den);
-        for (i = 0; i < 12u; i++) {
-            put_i32(&m[8u + 4u * i], h->mag_cal[i]);
-        }
+        put_words(&m[8], AT(h, imuq_hello_t, mag_cal), 12u);
         return IMUQ_HELLO_LEN + blen + IMUQ_HELLO_MAG_LEN;
     }
     return IMUQ_HELLO_LEN + blen;
@@ -406,16 +432,8 @@ size_t imuq_pack_raw(const imuq_raw_sample_t *r, uint8_t *out, size_t cap)
         return 0;
     }
     imuq_put_u32le(&out[0], r->t_us);
-    put_i16(&out[4], r->ax);
-    put_i16(&out[6], r->ay);
-    put_i16(&out[8], r->az);
-    put_i16(&out[10], r->gx);
-    put_i16(&out[12], r->gy);
-    put_i16(&out[14], r->gz);
+    put_halves(&out[4], AT(r, imuq_raw_sample_t, ax), r->has_mag ? 9u : 6u); /* ax .. gz (mx .. mz) */
     if (r->has_mag) {
-        put_i16(&out[16], r->mx);
-        put_i16(&out[18], r->my);
-        put_i16(&out[20], r->mz);
         out[22] = r->mag_flags;
         return IMUQ_RAW_MAG_LEN;
     }
@@ -442,42 +460,23 @@ int imuq_unpack_raw(const uint8_t *p, size_t len, imuq_raw_sample_t *r)
     return 0;
 }
 
-/* n consecutive 32-bit members of a struct from the first's address (unsigned or two's complement int32: the same
- * bytes), little-endian (one loop, flash) */
-static void put_words(uint8_t *out, const void *first, unsigned n)
-{
-    const unsigned char *b = (const unsigned char *)first;
-    unsigned i;
-    for (i = 0; i < n; i++) {
-        imuq_put_u32le(&out[4u * i], *(const uint32_t *)(const void *)(b + 4u * i));
-    }
-}
-/* the runs put_words takes are without padding */
-typedef char imuq_status_runs_check[(offsetof(imuq_status_t, gyro_bias) - offsetof(imuq_status_t, t_us) == 16u &&
-                                     offsetof(imuq_status_t, gyro_bias.z) - offsetof(imuq_status_t, t_us) == 24u &&
-                                     offsetof(imuq_losses_t, missed_samples) == 20u &&
-                                     offsetof(imuq_status_t, mag_cal) - offsetof(imuq_status_t, mag_samples) == 16u &&
-                                     sizeof(int32_t) == 4u)
-                                        ? 1
-                                        : -1];
-
 size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap)
 {
     size_t len = s->has_losses ? (s->has_mag ? IMUQ_STATUS_MAG_LEN : IMUQ_STATUS_LEN) : IMUQ_STATUS_V1_LEN;
     if (cap < len) {
         return 0;
     }
-    put_words(out, &s->t_us, 7u); /* t_us .. samples, gyro_bias */
+    put_words(out, AT(s, imuq_status_t, t_us), 7u); /* t_us .. samples, gyro_bias */
     imuq_put_u16le(&out[28], s->filter_flags);
     out[30] = s->sensor;
     out[31] = s->state;
     if (s->has_losses) {
-        put_words(&out[32], &s->losses.rx_overruns, 6u);
+        put_words(&out[32], AT(s, imuq_status_t, losses), 6u);
         if (s->has_mag) {
             out[56] = s->mag_sensor;
             out[57] = 0;
             imuq_put_u16le(&out[58], s->heading_flags);
-            put_words(&out[60], &s->mag_samples, 16u); /* the counters, mag_cal */
+            put_words(&out[60], AT(s, imuq_status_t, mag_samples), 16u); /* the counters, mag_cal */
         }
     }
     return len;
