@@ -27,6 +27,9 @@ static int32_t shr_round(int32_t v, unsigned sh)
     return v < 0 ? -(int32_t)mag : (int32_t)mag;
 }
 
+#if defined(__GNUC__)
+__attribute__((noinline)) /* out of line (flash: six uses) */
+#endif
 static int16_t sat16(int32_t v)
 {
     return (int16_t)(v > 32767 ? 32767 : (v < -32768 ? -32768 : v));
@@ -124,12 +127,21 @@ static void put_be16(uint8_t *p, int16_t v)
 
 static void step_physics(mpu6050_model_t *m)
 {
+    /* r = q (x) dq: r[i] = sum over k, in this order, of sign x mulq30(q[ia], dq[ib]) (a table: flash) */
+    static const int8_t T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
+                                      {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
+                                      {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
+                                      {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
     const int32_t *a = m->q, *b = m->dq;
     int32_t r[4];
-    r[0] = mulq30(a[0], b[0]) - mulq30(a[1], b[1]) - mulq30(a[2], b[2]) - mulq30(a[3], b[3]);
-    r[1] = mulq30(a[0], b[1]) + mulq30(a[1], b[0]) + mulq30(a[2], b[3]) - mulq30(a[3], b[2]);
-    r[2] = mulq30(a[0], b[2]) - mulq30(a[1], b[3]) + mulq30(a[2], b[0]) + mulq30(a[3], b[1]);
-    r[3] = mulq30(a[0], b[3]) + mulq30(a[1], b[2]) - mulq30(a[2], b[1]) + mulq30(a[3], b[0]);
+    for (unsigned i = 0; i < 4u; i++) {
+        int32_t acc = 0;
+        for (unsigned k = 0; k < 4u; k++) {
+            int32_t t = mulq30(a[T[i][k][0]], b[T[i][k][1]]);
+            acc = T[i][k][2] > 0 ? acc + t : acc - t;
+        }
+        r[i] = acc;
+    }
     m->steps++;
     m->rate_seg = m->seg;
     if (m->rate_n < 1024u) { /* a sample comes every 256 steps at most: never reached */
