@@ -32,7 +32,7 @@ imuq_vec3_q16_t imuq_magcal_apply_q16(const imuq_magcal_q16_t *c, imuq_vec3_q16_
             const uint64_t p = fx_smag64(c->matrix[3 * i + j], d[j], &n);
             if (n) neg += p; else pos += p;
         }
-        r[i] = pos >= neg ? round16_sat(pos - neg, 0) : round16_sat(neg - pos, 1);
+        r[i] = round16_sat(pos >= neg ? pos - neg : neg - pos, pos < neg);
     }
     {
         imuq_vec3_q16_t out;
