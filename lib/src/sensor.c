@@ -44,11 +44,10 @@ int32_t imuq_gyro_to_rate25(int16_t counts, imuq_gyro_range_t range)
 imuq_rate25_t imuq_gyro_raw_to_rate25(imuq_raw_t raw, imuq_gyro_range_t range)
 {
     imuq_rate25_t r;
-    const int16_t c[3] = {raw.gx, raw.gy, raw.gz};
-    int32_t v[3];
-    int i;
-    for (i = 0; i < 3; i++) v[i] = imuq_gyro_to_rate25(c[i], range); /* one copy of the product (flash) */
-    r.x = v[0]; r.y = v[1]; r.z = v[2];
+    int32_t s = imuq_gyro_scale(range);
+    r.x = fx_mulr(raw.gx, s, 15);
+    r.y = fx_mulr(raw.gy, s, 15);
+    r.z = fx_mulr(raw.gz, s, 15);
     return r;
 }
 
