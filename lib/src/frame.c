@@ -736,34 +736,35 @@ static size_t put_eol(char *out, size_t cap, size_t pos)
     return pos;
 }
 
-size_t imuq_text_orientation(const imuq_orientation_t *o, char *out, size_t cap)
+/* "<tag>,<t_us>" at out[0..]; 0 on overflow */
+static size_t put_head(char *out, size_t cap, char tag, uint32_t t_us)
 {
-    size_t pos = put_char(out, cap, 0, 'Q');
+    size_t pos = put_char(out, cap, 0, tag);
     if (pos == 0u) {
         return 0;
     }
     pos = put_char(out, cap, pos, ',');
-    pos = pos == 0u ? 0 : put_uint(out, cap, pos, o->t_us, 1);
-    pos = put_field_q16(out, cap, pos, o->q.w);
-    pos = put_field_q16(out, cap, pos, o->q.x);
-    pos = put_field_q16(out, cap, pos, o->q.y);
-    pos = put_field_q16(out, cap, pos, o->q.z);
+    return pos == 0u ? 0 : put_uint(out, cap, pos, t_us, 1);
+}
+
+size_t imuq_text_orientation(const imuq_orientation_t *o, char *out, size_t cap)
+{
+    const int32_t q[4] = {o->q.w, o->q.x, o->q.y, o->q.z};
+    size_t pos = put_head(out, cap, 'Q', o->t_us);
+    unsigned i;
+    for (i = 0; i < 4u; i++) {
+        pos = put_field_q16(out, cap, pos, q[i]);
+    }
     return put_eol(out, cap, pos);
 }
 
 size_t imuq_text_raw(const imuq_raw_sample_t *r, char *out, size_t cap)
 {
-    size_t pos = put_char(out, cap, 0, 'R');
-    if (pos == 0u) {
-        return 0;
+    const int16_t c[6] = {r->ax, r->ay, r->az, r->gx, r->gy, r->gz};
+    size_t pos = put_head(out, cap, 'R', r->t_us);
+    unsigned i;
+    for (i = 0; i < 6u; i++) {
+        pos = put_field_int(out, cap, pos, c[i]);
     }
-    pos = put_char(out, cap, pos, ',');
-    pos = pos == 0u ? 0 : put_uint(out, cap, pos, r->t_us, 1);
-    pos = put_field_int(out, cap, pos, r->ax);
-    pos = put_field_int(out, cap, pos, r->ay);
-    pos = put_field_int(out, cap, pos, r->az);
-    pos = put_field_int(out, cap, pos, r->gx);
-    pos = put_field_int(out, cap, pos, r->gy);
-    pos = put_field_int(out, cap, pos, r->gz);
     return put_eol(out, cap, pos);
 }

@@ -22,6 +22,14 @@
 #endif
 MULR_FN int32_t mulr30(int32_t a, int32_t b) { return fx_mulr(a, b, 30); }
 MULR_FN int32_t mulr_n(int32_t a, int32_t b, unsigned n) { return fx_mulr(a, b, n); }
+/* round(sum of v[i]^2 / 2^30) (fx_round64) for a result in int32 range */
+MULR_FN int32_t sumsq_q30(const int32_t *v, int n)
+{
+    int64_t acc = 0;
+    int i;
+    for (i = 0; i < n; i++) acc += fx_smul64(v[i], v[i]);
+    return fx_round64(acc, 30);
+}
 
 
 void imuq_fx_normalize4(int32_t q[4])
@@ -126,7 +134,6 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
 {
     int32_t h[3], t[3], q[4], n2r, sc, f, d;
     uint32_t hmax;
-    int64_t acc;
     int i, j, big;
     d = (int32_t)((fx_umul64(dt_us, DT_SCALE) + (1u << 14)) >> 15); /* dt_us <= 10000: < 2^30 */
     h[0] = half_angle(rate.x, d, &s->res[0]);
@@ -139,9 +146,7 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
     n2r = 0;
     f = 0;
     if (hmax >= (UINT32_C(1) << 23)) { /* 2^-7 rad and more: tan by its series to h^6, in full precision */
-        acc = 0;
-        for (i = 0; i < 3; i++) acc += fx_smul64(h[i], h[i]);
-        n2r = fx_round64(acc, 30); /* |h|^2 */
+        n2r = sumsq_q30(h, 3); /* |h|^2 */
         f = mulr30(n2r, TAN_C1 + mulr30(n2r, TAN_C2 + mulr30(n2r, TAN_C3)));
         for (i = 0; i < 3; i++) t[i] = h[i] + mulr30(h[i], f);
     } else if (big) {
@@ -171,9 +176,7 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
     if (++s->since >= 16u || hmax >= (UINT32_C(1) << 25)) {
         s->since = 0;
         for (i = 0; i < 4; i++) {
-            acc = 0;
-            for (j = 0; j < 4; j++) acc += fx_smul64(q[j], q[j]);
-            n2r = fx_round64(acc, 30);
+            n2r = sumsq_q30(q, 4);
             sc = (int32_t)((3u * (uint32_t)Q30_ONE - (uint32_t)n2r) >> 1);
             for (j = 0; j < 4; j++) q[j] = mulr30(q[j], sc);
             if (n2r - Q30_ONE < (INT32_C(1) << 16) && Q30_ONE - n2r < (INT32_C(1) << 16)) break;
