@@ -313,7 +313,8 @@ static void put_halves(uint8_t *out, const unsigned char *b, unsigned n)
     }
 }
 typedef char imuq_raw_hello_runs_check[(offsetof(imuq_raw_sample_t, mz) - offsetof(imuq_raw_sample_t, ax) == 16u &&
-                                        offsetof(imuq_hello_t, arith) - offsetof(imuq_hello_t, protocol_version) == 7u)
+                                        offsetof(imuq_hello_t, arith) - offsetof(imuq_hello_t, protocol_version) == 7u &&
+                                        offsetof(imuq_orientation_t, q.z) - offsetof(imuq_orientation_t, t_us) == 16u)
                                            ? 1
                                            : -1];
 
@@ -403,11 +404,7 @@ size_t imuq_pack_orientation(const imuq_orientation_t *o, uint8_t *out, size_t c
     if (cap < IMUQ_ORIENTATION_LEN) {
         return 0;
     }
-    imuq_put_u32le(&out[0], o->t_us);
-    put_i32(&out[4], o->q.w);
-    put_i32(&out[8], o->q.x);
-    put_i32(&out[12], o->q.y);
-    put_i32(&out[16], o->q.z);
+    put_words(out, AT(o, imuq_orientation_t, t_us), 5u); /* t_us, q */
     imuq_put_u16le(&out[20], o->flags);
     return IMUQ_ORIENTATION_LEN;
 }
