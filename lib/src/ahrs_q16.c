@@ -206,13 +206,35 @@ FX_INLINE void renorm_q30(int32_t q[4])
     if (renorm_near_q30(q)) imuq_fx_normalize4(q);
 }
 
-/* Hamilton product a (x) b of Q30 quaternions, rounded: p[i] = sum_k sign a[ia] b[ib] (a table, for flash) */
+/* The Hamilton product a (x) b as a table: p[i] = sum_k sign a[ia] b[ib] (for flash) */
+static const signed char T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
+                                       {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
+                                       {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
+                                       {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
+/* a (x) b of 16-bit quaternions (|a|, |b| <= 2^15 in value, near unit length) in 32 bits, exactly: every partial
+ * sum is at most |a| |b| < 2^31 (Cauchy-Schwarz), so the order of the sum does not matter */
+static void qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4])
+{
+    int i, k;
+    for (i = 0; i < 4; i++) {
+        int32_t acc = 0;
+        for (k = 0; k < 4; k++) {
+            int32_t t = a[T[i][k][0]] * b[T[i][k][1]];
+            acc += T[i][k][2] > 0 ? t : -t;
+        }
+        p[i] = acc;
+    }
+}
+/* q (Q30) rounded to Q15 */
+static void q30_to_q15(const int32_t q[4], int32_t r[4])
+{
+    int i;
+    for (i = 0; i < 4; i++) r[i] = fx_round32(q[i], 15);
+}
+
+/* Hamilton product a (x) b of Q30 quaternions, rounded */
 static void qmul_q30(const int32_t a[4], const int32_t b[4], int32_t p[4])
 {
-    static const signed char T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
-                                           {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
-                                           {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
-                                           {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
     int i, k;
     for (i = 0; i < 4; i++) {
         int64_t acc = 0;
@@ -241,10 +263,11 @@ static void sums_reset_est(imuq_ahrs_q16_t *f);
 
 void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
 {
-    imuq_ahrs_settings_t s = sp != NULL ? *sp : imuq_ahrs_settings_default_value;
+    imuq_ahrs_settings_t s;
     uint64_t sb2, sm2, sr2, sw2;
     uint32_t gq;
     int i;
+    imuq_ahrs_settings_copy(&s, sp != NULL ? sp : &imuq_ahrs_settings_default_value);
     imuq_ahrs_settings_clamp(&s);
     imuq_ahrs_core_reset(&f->core, &s);
     f->w_acc = (uint32_t)ratio((uint32_t)SQRT2_Q16, 24, s.tau_acc_us); /* sqrt2 (Q16) x 2^24 / tau: Q40 */
@@ -285,24 +308,12 @@ void imuq_ahrs_init_q16(imuq_ahrs_q16_t *f, const imuq_ahrs_settings_t *sp)
     f->smax30 = ratio(s.scale_max_ppm, 30, 1000000u);
     imuq_integrate_init_q16(&f->gyr, imuq_quat_identity_q16());
     f->acc[0] = Q30_ONE; f->acc[1] = f->acc[2] = f->acc[3] = 0;
-    for (i = 0; i < 3; i++) {
-        f->lp_v[i] = f->lp_y[i] = 0;
-        f->rg_y[i] = f->ra_y[i] = 0;
-        f->b25[i] = f->k30[i] = 0;
-        f->accel[i] = 0;
-        f->cal_sum[i] = 0;
+    { /* everything after q_acc starts at zero (the latched blocks' copies too), as bytes (one loop, flash) */
+        unsigned char *z = (unsigned char *)f + offsetof(imuq_ahrs_q16_t, lp_v);
+        size_t k;
+        for (k = 0; k < sizeof *f - offsetof(imuq_ahrs_q16_t, lp_v); k++) z[k] = 0;
     }
-    f->rinv = 0;
-    f->ms_g = f->ms_a = f->ms_l = 0;
-    for (i = 0; i < 12; i++) f->p[i] = 0;
     for (i = 0; i < 6; i++) f->p[PIDX[i][i]] = i < 3 || s.scale_sigma_init_ppm ? Q30_ONE : 0;
-    for (i = 0; i < 14; i++) f->h_v[i] = f->h_y[i] = 0;
-    for (i = 0; i < 6; i++) f->sc[i] = 0;
-    f->sc_e = 0;
-    f->sc_s = 0;
-    sums_reset_sub(f);
-    sums_reset_est(f);
-    f->cal_moved = 0;
 }
 
 /* ---- phases (the same in ahrs_f32.c) ---- */
@@ -432,27 +443,24 @@ PHASE void phase_accumulate(imuq_ahrs_q16_t *f, const int32_t g[3], const int32_
  * accelerometer, nothing saturated and both mean squares are below their thresholds. */
 PHASE uint32_t phase_rest(imuq_ahrs_q16_t *f, uint32_t fl)
 {
-    uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na, dg = 0, da = 0;
+    uint32_t t = f->core.sub_time, n = f->core.sub_n, na = f->core.sub_na;
     fac_t k = factor(f, t, 4);
-    int i, still, seed = f->core.rest_seed;
+    int i, s, still, seed = f->core.rest_seed;
     f->core.rest_seed = 0;
-    for (i = 0; i < 3; i++) {
-        int32_t m = sat32((int64_t)mean32(f->g_sum[i], n) * 64); /* rate25 */
-        if (seed) f->rg_y[i] = m;
-        int32_t d = sat_sub(m, f->rg_y[i]);
-        dg += dev2(d, 9);
-        f->rg_y[i] = sat_add(f->rg_y[i], fac_mul(d, k));
-    }
-    f->ms_g = seed ? 0u : ms_step(f->ms_g, q26_to_q32(dg), k);
-    if (na > 0) {
+    for (s = 0; s < 2; s++) { /* 0: the gyro (rate25 from the Q19 sums), 1: the accelerometer (g Q16; na > 0) */
+        const int32_t *sum = s ? f->a_sum : f->g_sum;
+        int32_t *y = s ? f->ra_y : f->rg_y;
+        uint32_t cnt = s ? na : n, dv = 0, *ms = s ? &f->ms_a : &f->ms_g;
+        if (cnt == 0) break;
         for (i = 0; i < 3; i++) {
-            int32_t m = mean32(f->a_sum[i], na); /* g Q16 */
-            if (seed) f->ra_y[i] = m;
-            int32_t d = sat_sub(m, f->ra_y[i]);
-            da += dev2(d, 0);
-            f->ra_y[i] = sat_add(f->ra_y[i], fac_mul(d, k));
+            int32_t m = mean32(sum[i], cnt);
+            if (!s) m = sat32((int64_t)m * 64);
+            if (seed) y[i] = m;
+            int32_t d = sat_sub(m, y[i]);
+            dv += dev2(d, s ? 0u : 9u);
+            y[i] = sat_add(y[i], fac_mul(d, k));
         }
-        f->ms_a = seed ? 0u : ms_step(f->ms_a, q26_to_q32(da), k);
+        *ms = seed ? 0u : ms_step(*ms, q26_to_q32(dv), k);
     }
     still = na == n && !(f->core.sub_flags & IMUQ_AHRS_FLAG_GYRO_SATURATED) && f->ms_g < f->rest_g2 &&
             f->ms_a < f->rest_a2;
@@ -476,7 +484,7 @@ BLOCK void lin_level(imuq_ahrs_q16_t *f, const int32_t ai[3], const int32_t z[3]
     dz = rnd32(dz, 15);
     z2 = (uint32_t)(dz * dz);
     d2 = d2 > z2 ? d2 - z2 : 0u;
-    kn = INT32_MAX / (int32_t)imuq_ahrs_core_lin_n(&f->core);
+    kn = (int32_t)(UINT32_C(0x7FFFFFFF) / imuq_ahrs_core_lin_n(&f->core)); /* lin_n >= 1: unsigned division */
     f->ms_l = ms_step(f->ms_l, d2 << 2, fac_make(k31 > kn ? k31 : kn, 31));
 }
 
@@ -544,11 +552,11 @@ PHASE void incl_arc(int32_t q[4], turn_q16_t *t)
 }
 
 /* the inclination's second step: the correction from the low-pass's direction; returns 1 when it is a large turn
- * (incl_arc is due, with *t), 0 when done (a small turn applied, or no direction) */
+ * (incl_arc is due, with *t), 2 a small one (incl_small is due), 0 when there is no direction */
 PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
 {
-    int32_t *n = t->n, *z = t->z, *c = t->c, d[3], dot, *q = f->acc;
-    int i;
+    int32_t *n = t->n, *z = t->z, *c = t->c, dot, *q = f->acc;
+    int i, small;
     f->core.incl_pend = 0;
     up_q15(q, z);
     if (f->rinv != 0) {
@@ -559,33 +567,39 @@ PHASE int incl_turn(imuq_ahrs_q16_t *f, turn_q16_t *t)
         for (i = 0; i < 3; i++) e2 += (uint64_t)smul(f->lp_y[i], f->lp_y[i]);
         m = (uint32_t)fx_isqrt64(e2);
         if (m <= (UINT32_C(1) << 20)) return 0; /* |y| <= 1/32 g: no direction */
-        for (i = 0; i < 3; i++) n[i] = sat32(((int64_t)f->lp_y[i] * ((int64_t)1 << 30)) / (int64_t)m);
-    }
-    /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out) */
-    dot = sat_add(sat_add(mul_q15(n[0], z[0]), mul_q15(n[1], z[1])), mul_q15(n[2], z[2]));
-    for (i = 0; i < 3; i++) d[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
-    if (d[0] < SMALL_TURN && d[0] > -SMALL_TURN && d[1] < SMALL_TURN && d[1] > -SMALL_TURN && d[2] < SMALL_TURN &&
-        d[2] > -SMALL_TURN && dot > 0) {
-        int32_t w = rnd32(q[0], 15), x = rnd32(q[1], 15), y = rnd32(q[2], 15), zz = rnd32(q[3], 15);
-        int32_t t0, t1, t2, t3;
-        for (i = 0; i < 3; i++) d[i] = rnd32(d[i], 5); /* Q25 */
-        for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
-            int j = CYC[i + 1], m = CYC[i + 2];
-            c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
+        for (i = 0; i < 3; i++) { /* y 2^30 / m truncated, as sign and magnitude (an unsigned 64-bit division) */
+            uint64_t u = ((uint64_t)fx_uabs(f->lp_y[i]) << 30) / m;
+            n[i] = sat32(f->lp_y[i] < 0 ? -(int64_t)u : (int64_t)u);
         }
-        for (i = 0; i < 3; i++) n[i] = rnd32(c[i], 5); /* c in Q25 */
-        t0 = -(x * n[0] + y * n[1] + zz * n[2]);
-        t1 = w * n[0] + y * n[2] - zz * n[1];
-        t2 = w * n[1] - x * n[2] + zz * n[0];
-        t3 = w * n[2] + x * n[1] - y * n[0];
-        q[0] = sat_add(q[0], rnd32(t0, 10));
-        q[1] = sat_add(q[1], rnd32(t1, 10));
-        q[2] = sat_add(q[2], rnd32(t2, 10));
-        q[3] = sat_add(q[3], rnd32(t3, 10));
-        return 0;
+    }
+    /* d = n - (n.z_I) z_I: the part of n off z_I (n's error in length drops out), kept in c for incl_small */
+    dot = sat_add(sat_add(mul_q15(n[0], z[0]), mul_q15(n[1], z[1])), mul_q15(n[2], z[2]));
+    small = dot > 0;
+    for (i = 0; i < 3; i++) {
+        c[i] = sat_sub(n[i], mul_q15(dot, z[i])); /* Q30 */
+        if (c[i] >= SMALL_TURN || c[i] <= -SMALL_TURN) small = 0;
     }
     t->dot = dot;
-    return 1;
+    return small ? 2 : 1;
+}
+
+/* a small turn (d in t->c, Q30): c = d x z_I / 2 (d in Q25), q_acc <- q_acc + q_acc (x) (0, c) (the Q15 quaternion
+ * times c in Q25, 16x16 products, Q40 -> Q30) */
+PHASE void incl_small(int32_t q[4], turn_q16_t *t)
+{
+    const int32_t *z = t->z;
+    int32_t *c = t->c, d[3], q15[4], c25[4], t4[4];
+    int i;
+    for (i = 0; i < 3; i++) d[i] = rnd32(c[i], 5); /* Q25 */
+    for (i = 0; i < 3; i++) { /* c = d25 x z_I / 2: Q25 x Q15 / 2 = Q40 / 2 -> Q30 */
+        int j = CYC[i + 1], m = CYC[i + 2];
+        c[i] = rnd32(d[j] * z[m] - d[m] * z[j], 11);
+    }
+    c25[0] = 0;
+    for (i = 0; i < 3; i++) c25[i + 1] = rnd32(c[i], 5); /* c in Q25 */
+    q30_to_q15(q, q15);
+    qmul_i32(q15, c25, t4);
+    for (i = 0; i < 4; i++) q[i] = sat_add(q[i], rnd32(t4[i], 10));
 }
 
 /* the inclination's two steps (part 0: the low-pass, 1: the turn: small, or the arc; then the correction into the
@@ -596,7 +610,9 @@ static void phase_inclination(imuq_ahrs_q16_t *f, uint32_t fl, int part, turn_q1
     int i;
     if (part == 0) { incl_lowpass(f, fl); return; }
     for (i = 0; i < 3; i++) t->c[i] = 0;
-    if (incl_turn(f, t)) incl_arc(f->acc, t);
+    i = incl_turn(f, t);
+    if (i == 1) incl_arc(f->acc, t);
+    else if (i == 2) incl_small(f->acc, t);
     for (i = 0; i < 3; i++) phi[i] = sat_add(phi[i], sat_add(t->c[i], t->c[i])); /* c reaches 2^30: 2c saturated */
 }
 
@@ -674,8 +690,9 @@ static int32_t times_t(int32_t v30, uint32_t t_us)
  * correction rate (rows x, y of R_acc phi / T) in motion, the low-passed gyro at rest. */
 static int est_slow(uint32_t fl) { return (fl & (IMUQ_AHRS_FLAG_AT_REST | IMUQ_AHRS_FLAG_RECOVERING)) != 0; }
 static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | IMUQ_AHRS_FLAG_GYRO_SATURATED)); }
-/* 10^6 / T (T in us) in Q20, one 64/32 division: < 2^30 for T >= 1 ms */
-static int64_t per_t(uint32_t t_us) { return (int64_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us); }
+/* 10^6 / T (T in us) in Q20, one 64/32 division: at most 2^30 for T >= 1 ms (an estimator block is at least
+ * inclination_period_us >= 1 ms long, or has ~2000 samples of at least 1 us each), so it fits int32 */
+static int32_t per_t(uint32_t t_us) { return (int32_t)((((uint64_t)1000000u << 20) + t_us / 2u) / t_us); }
 
 /* regressor row i, the 16-bit formats of its low-passes: bias entries Q15 (entries of a rotation), scale entries
  * rad/s Q10 (+-32), its product with the estimate rad/s Q15 (|bias| <= 50 deg/s); in two halves: part 0 the bias
@@ -743,20 +760,19 @@ typedef struct {
  * e = -phi_E / T + LP(H x) - LP(H) x (rate25; phi_E = R_acc phi, rad Q30), normalised Q20 and clipped */
 PHASE void est_measure(imuq_ahrs_q16_t *f, int i, meas_q16_t *ms)
 {
-    int64_t kt = per_t(f->core.pend_est_time);
-    int32_t *h20 = ms->h20, ra[3];
+    int32_t kt = per_t(f->core.pend_est_time), *h20 = ms->h20, ra[3];
     int j, m;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
-        int64_t wv = rnd64(f->wr20 * kt, 20) + rnd32(f->sr30, 10);
+        int64_t wv = rnd64(smul(f->wr20, kt), 20) + rnd32(f->sr30, 10);
         int64_t e = rnd64(smul(sat_sub(f->rg_y[i], f->b25[i]), f->inv_sb), 20);
         for (j = 0; j < 6; j++) h20[j] = j == i ? (INT32_C(1) << 20) : 0;
         ms->e20 = clamp64(e, -((int64_t)1 << 30), (int64_t)1 << 30);
         ms->w20 = wv;
     } else {
-        int64_t wv = rnd64(f->wm20 * kt, 20) + rnd32(f->sm30, 10), pe = 0, e;
+        int64_t wv = rnd64(smul(f->wm20, kt), 20) + rnd32(f->sm30, 10), pe = 0, e;
         rot_row_q15(f->acc, i, ra);
         for (m = 0; m < 3; m++) pe += mul_q15(f->phi_p[m], ra[m]);
-        e = -rnd64(sat32(pe) * kt, 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
+        e = -rnd64(smul(sat32(pe), kt), 25) + 1024 * (int64_t)f->h_y[12 + i]; /* rad Q30 / T -> rate25 */
         for (j = 0; j < 3; j++) {
             e -= rnd64(smul(f->h_y[6 * i + j], f->b25[j]), 15);
             e -= rnd64(smul(f->h_y[6 * i + 3 + j], f->k30[j]), 15);
@@ -793,18 +809,14 @@ PHASE int est_finish(imuq_ahrs_q16_t *f)
  * root in Q16 by two integer square roots (floor), w rounded to nearest; no level yet (ms_l = 0): w_rest. */
 PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
 {
-    const int32_t *a = f->acc, *b = f->gyr.q;
-    int32_t aw = rnd32(a[0], 15), ax = rnd32(a[1], 15), ay = rnd32(a[2], 15), az = rnd32(a[3], 15);
-    int32_t bw = rnd32(b[0], 15), bx = rnd32(b[1], 15), by = rnd32(b[2], 15), bz = rnd32(b[3], 15);
     int64_t tr = 0, zpz = 0;
-    int32_t q[4], r[3];
+    int32_t a[4], b[4], q[4], r[3];
     int i, j;
-    /* q_acc (x) q_gyr in Q30: 16x16 products; both near unit length (renormalised to 2^-16), so every partial
-     * sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
-    q[0] = aw * bw - ax * bx - ay * by - az * bz;
-    q[1] = aw * bx + ax * bw + ay * bz - az * by;
-    q[2] = aw * by - ax * bz + ay * bw + az * bx;
-    q[3] = aw * bz + ax * by - ay * bx + az * bw;
+    /* q_acc (x) q_gyr in Q30: 16x16 products of the Q15-rounded quaternions; both near unit length (renormalised
+     * to 2^-16), so every partial sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
+    q30_to_q15(f->acc, a);
+    q30_to_q15(f->gyr.q, b);
+    qmul_i32(a, b, q);
     rot_row_q15(q, 2, r);
     for (i = 0; i < 3; i++) {
         int64_t pz = 0;

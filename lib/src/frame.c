@@ -1,6 +1,8 @@
 /* imuq wire protocol codec: CRC-16/CCITT-FALSE, COBS framing, incremental decoder, typed payloads, text lines. */
 #include "imuq/frame.h"
 
+#include <stddef.h>
+
 /* ---- CRC-16/CCITT-FALSE, bitwise (no table: 0 bytes of RAM/flash for tables on the M0) ---------------------- */
 uint16_t imuq_crc16_update(uint16_t crc, const uint8_t *data, size_t len)
 {
@@ -282,6 +284,40 @@ static int16_t get_i16(const uint8_t *p)
     return i16_of_u16(imuq_get_u16le(p));
 }
 
+/* the bytes of member m of the struct *p (of type T) */
+#define AT(p, T, m) ((const unsigned char *)(p) + offsetof(T, m))
+/* n consecutive 32-bit members of a struct from the first's bytes b (AT: the struct's address + offsetof; unsigned
+ * or two's complement int32: the same bytes), little-endian (one loop, flash) */
+static void put_words(uint8_t *out, const unsigned char *b, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        imuq_put_u32le(&out[4u * i], *(const uint32_t *)(const void *)(b + 4u * i));
+    }
+}
+/* the runs put_words takes are without padding */
+typedef char imuq_status_runs_check[(offsetof(imuq_status_t, gyro_bias) - offsetof(imuq_status_t, t_us) == 16u &&
+                                     offsetof(imuq_status_t, gyro_bias.z) - offsetof(imuq_status_t, t_us) == 24u &&
+                                     offsetof(imuq_losses_t, missed_samples) == 20u &&
+                                     offsetof(imuq_status_t, mag_cal) - offsetof(imuq_status_t, mag_samples) == 16u &&
+                                     sizeof(int32_t) == 4u)
+                                        ? 1
+                                        : -1];
+
+/* n consecutive 16-bit members (int16_t) from the first's bytes b, little-endian */
+static void put_halves(uint8_t *out, const unsigned char *b, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        put_i16(&out[2u * i], *(const int16_t *)(const void *)(b + 2u * i));
+    }
+}
+typedef char imuq_raw_hello_runs_check[(offsetof(imuq_raw_sample_t, mz) - offsetof(imuq_raw_sample_t, ax) == 16u &&
+                                        offsetof(imuq_hello_t, arith) - offsetof(imuq_hello_t, protocol_version) == 7u &&
+                                        offsetof(imuq_orientation_t, q.z) - offsetof(imuq_orientation_t, t_us) == 16u)
+                                           ? 1
+                                           : -1];
+
 /* ---- typed payloads -------------------------------------------------------------------------------------- */
 size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
 {
@@ -290,14 +326,9 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
     if (cap < IMUQ_HELLO_LEN + blen + (h->has_mag_info ? IMUQ_HELLO_MAG_LEN : 0u)) {
         return 0;
     }
-    out[0] = h->protocol_version;
-    out[1] = h->fw_major;
-    out[2] = h->fw_minor;
-    out[3] = h->fw_patch;
-    out[4] = h->sensor_id;
-    out[5] = h->gyro_range;
-    out[6] = h->accel_range;
-    out[7] = h->arith;
+    for (i = 0; i < 8u; i++) { /* protocol_version .. arith */
+        out[i] = AT(h, imuq_hello_t, protocol_version)[i];
+    }
     imuq_put_u16le(&out[8], h->sample_rate_hz);
     imuq_put_u16le(&out[10], h->output_rate_hz);
     imuq_put_u16le(&out[12], h->frame_mask);
@@ -313,9 +344,7 @@ size_t imuq_pack_hello(const imuq_hello_t *h, uint8_t *out, size_t cap)
         imuq_put_u16le(&m[2], h->mag_rate_hz);
         imuq_put_u16le(&m[4], h->mag_num);
         imuq_put_u16le(&m[6], h->mag_den);
-        for (i = 0; i < 12u; i++) {
-            put_i32(&m[8u + 4u * i], h->mag_cal[i]);
-        }
+        put_words(&m[8], AT(h, imuq_hello_t, mag_cal), 12u);
         return IMUQ_HELLO_LEN + blen + IMUQ_HELLO_MAG_LEN;
     }
     return IMUQ_HELLO_LEN + blen;
@@ -375,11 +404,7 @@ size_t imuq_pack_orientation(const imuq_orientation_t *o, uint8_t *out, size_t c
     if (cap < IMUQ_ORIENTATION_LEN) {
         return 0;
     }
-    imuq_put_u32le(&out[0], o->t_us);
-    put_i32(&out[4], o->q.w);
-    put_i32(&out[8], o->q.x);
-    put_i32(&out[12], o->q.y);
-    put_i32(&out[16], o->q.z);
+    put_words(out, AT(o, imuq_orientation_t, t_us), 5u); /* t_us, q */
     imuq_put_u16le(&out[20], o->flags);
     return IMUQ_ORIENTATION_LEN;
 }
@@ -404,16 +429,8 @@ size_t imuq_pack_raw(const imuq_raw_sample_t *r, uint8_t *out, size_t cap)
         return 0;
     }
     imuq_put_u32le(&out[0], r->t_us);
-    put_i16(&out[4], r->ax);
-    put_i16(&out[6], r->ay);
-    put_i16(&out[8], r->az);
-    put_i16(&out[10], r->gx);
-    put_i16(&out[12], r->gy);
-    put_i16(&out[14], r->gz);
+    put_halves(&out[4], AT(r, imuq_raw_sample_t, ax), r->has_mag ? 9u : 6u); /* ax .. gz (mx .. mz) */
     if (r->has_mag) {
-        put_i16(&out[16], r->mx);
-        put_i16(&out[18], r->my);
-        put_i16(&out[20], r->mz);
         out[22] = r->mag_flags;
         return IMUQ_RAW_MAG_LEN;
     }
@@ -443,38 +460,20 @@ int imuq_unpack_raw(const uint8_t *p, size_t len, imuq_raw_sample_t *r)
 size_t imuq_pack_status(const imuq_status_t *s, uint8_t *out, size_t cap)
 {
     size_t len = s->has_losses ? (s->has_mag ? IMUQ_STATUS_MAG_LEN : IMUQ_STATUS_LEN) : IMUQ_STATUS_V1_LEN;
-    unsigned i;
     if (cap < len) {
         return 0;
     }
-    imuq_put_u32le(&out[0], s->t_us);
-    imuq_put_u32le(&out[4], s->dropped_frames);
-    imuq_put_u32le(&out[8], s->i2c_errors);
-    imuq_put_u32le(&out[12], s->samples);
-    put_i32(&out[16], s->gyro_bias.x);
-    put_i32(&out[20], s->gyro_bias.y);
-    put_i32(&out[24], s->gyro_bias.z);
+    put_words(out, AT(s, imuq_status_t, t_us), 7u); /* t_us .. samples, gyro_bias */
     imuq_put_u16le(&out[28], s->filter_flags);
     out[30] = s->sensor;
     out[31] = s->state;
     if (s->has_losses) {
-        imuq_put_u32le(&out[32], s->losses.rx_overruns);
-        imuq_put_u32le(&out[36], s->losses.cmd_errors);
-        imuq_put_u32le(&out[40], s->losses.cmd_oversize);
-        imuq_put_u32le(&out[44], s->losses.cmd_dropped);
-        imuq_put_u32le(&out[48], s->losses.cmd_received);
-        imuq_put_u32le(&out[52], s->losses.missed_samples);
+        put_words(&out[32], AT(s, imuq_status_t, losses), 6u);
         if (s->has_mag) {
             out[56] = s->mag_sensor;
             out[57] = 0;
             imuq_put_u16le(&out[58], s->heading_flags);
-            imuq_put_u32le(&out[60], s->mag_samples);
-            imuq_put_u32le(&out[64], s->mag_overflows);
-            imuq_put_u32le(&out[68], s->mag_skipped);
-            imuq_put_u32le(&out[72], s->mag_errors);
-            for (i = 0; i < 12u; i++) {
-                put_i32(&out[76u + 4u * i], s->mag_cal[i]);
-            }
+            put_words(&out[60], AT(s, imuq_status_t, mag_samples), 16u); /* the counters, mag_cal */
         }
     }
     return len;
@@ -734,34 +733,35 @@ static size_t put_eol(char *out, size_t cap, size_t pos)
     return pos;
 }
 
-size_t imuq_text_orientation(const imuq_orientation_t *o, char *out, size_t cap)
+/* "<tag>,<t_us>" at out[0..]; 0 on overflow */
+static size_t put_head(char *out, size_t cap, char tag, uint32_t t_us)
 {
-    size_t pos = put_char(out, cap, 0, 'Q');
+    size_t pos = put_char(out, cap, 0, tag);
     if (pos == 0u) {
         return 0;
     }
     pos = put_char(out, cap, pos, ',');
-    pos = pos == 0u ? 0 : put_uint(out, cap, pos, o->t_us, 1);
-    pos = put_field_q16(out, cap, pos, o->q.w);
-    pos = put_field_q16(out, cap, pos, o->q.x);
-    pos = put_field_q16(out, cap, pos, o->q.y);
-    pos = put_field_q16(out, cap, pos, o->q.z);
+    return pos == 0u ? 0 : put_uint(out, cap, pos, t_us, 1);
+}
+
+size_t imuq_text_orientation(const imuq_orientation_t *o, char *out, size_t cap)
+{
+    const int32_t q[4] = {o->q.w, o->q.x, o->q.y, o->q.z};
+    size_t pos = put_head(out, cap, 'Q', o->t_us);
+    unsigned i;
+    for (i = 0; i < 4u; i++) {
+        pos = put_field_q16(out, cap, pos, q[i]);
+    }
     return put_eol(out, cap, pos);
 }
 
 size_t imuq_text_raw(const imuq_raw_sample_t *r, char *out, size_t cap)
 {
-    size_t pos = put_char(out, cap, 0, 'R');
-    if (pos == 0u) {
-        return 0;
+    const int16_t c[6] = {r->ax, r->ay, r->az, r->gx, r->gy, r->gz};
+    size_t pos = put_head(out, cap, 'R', r->t_us);
+    unsigned i;
+    for (i = 0; i < 6u; i++) {
+        pos = put_field_int(out, cap, pos, c[i]);
     }
-    pos = put_char(out, cap, pos, ',');
-    pos = pos == 0u ? 0 : put_uint(out, cap, pos, r->t_us, 1);
-    pos = put_field_int(out, cap, pos, r->ax);
-    pos = put_field_int(out, cap, pos, r->ay);
-    pos = put_field_int(out, cap, pos, r->az);
-    pos = put_field_int(out, cap, pos, r->gx);
-    pos = put_field_int(out, cap, pos, r->gy);
-    pos = put_field_int(out, cap, pos, r->gz);
     return put_eol(out, cap, pos);
 }
