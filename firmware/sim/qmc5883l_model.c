@@ -33,9 +33,9 @@ static int32_t mul_q30(int32_t q, int32_t v)
 /* a x b, a unit-less Q2.30, b nT */
 static void cross(const int32_t a[3], const int32_t b[3], int32_t out[3])
 {
+    static const unsigned char next[3] = {1u, 2u, 0u}, prev[3] = {2u, 0u, 1u}; /* (i + 1) % 3, (i + 2) % 3 */
     for (unsigned i = 0; i < 3u; i++) {
-        const unsigned j = (i + 1u) % 3u, k = (i + 2u) % 3u;
-        out[i] = mul_q30(a[j], b[k]) - mul_q30(a[k], b[j]);
+        out[i] = mul_q30(a[next[i]], b[prev[i]]) - mul_q30(a[prev[i]], b[next[i]]);
     }
 }
 
@@ -96,13 +96,11 @@ void qmc5883l_model_tick(qmc5883l_model_t *m, const int32_t q[4])
         m->wait_ms = 0;
         return;
     }
-    if (m->wait_ms == 0u) { /* just started: the first measurement one period from now */
-        static const uint8_t period_ms[4] = {100u, 20u, 10u, 5u};
-        m->wait_ms = period_ms[(m->regs[QMC5883L_REG_CTRL1] >> QMC5883L_ODR_SHIFT) & 3u];
-        return;
-    }
-    if (--m->wait_ms == 0u) {
+    if (m->wait_ms != 0u) { /* (0: just started: the first measurement one period from now) */
+        if (--m->wait_ms != 0u) return;
         measure(m, q);
+    }
+    {
         static const uint8_t period_ms[4] = {100u, 20u, 10u, 5u};
         m->wait_ms = period_ms[(m->regs[QMC5883L_REG_CTRL1] >> QMC5883L_ODR_SHIFT) & 3u];
     }

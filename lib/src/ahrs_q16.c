@@ -16,6 +16,7 @@
 #include "imuq/quat_q16.h"
 #include "ahrs_core.h"
 #include "fixed.h"
+#include "q16_internal.h"
 #include "imuq/q16.h"
 
 #define Q30_ONE ((int32_t)1 << 30)
@@ -206,25 +207,6 @@ FX_INLINE void renorm_q30(int32_t q[4])
     if (renorm_near_q30(q)) imuq_fx_normalize4(q);
 }
 
-/* The Hamilton product a (x) b as a table: p[i] = sum_k sign a[ia] b[ib] (for flash) */
-static const signed char T[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
-                                       {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
-                                       {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
-                                       {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
-/* a (x) b of 16-bit quaternions (|a|, |b| <= 2^15 in value, near unit length) in 32 bits, exactly: every partial
- * sum is at most |a| |b| < 2^31 (Cauchy-Schwarz), so the order of the sum does not matter */
-static void qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4])
-{
-    int i, k;
-    for (i = 0; i < 4; i++) {
-        int32_t acc = 0;
-        for (k = 0; k < 4; k++) {
-            int32_t t = a[T[i][k][0]] * b[T[i][k][1]];
-            acc += T[i][k][2] > 0 ? t : -t;
-        }
-        p[i] = acc;
-    }
-}
 /* q (Q30) rounded to Q15 */
 static void q30_to_q15(const int32_t q[4], int32_t r[4])
 {
@@ -239,8 +221,8 @@ static void qmul_q30(const int32_t a[4], const int32_t b[4], int32_t p[4])
     for (i = 0; i < 4; i++) {
         int64_t acc = 0;
         for (k = 0; k < 4; k++) {
-            int64_t t = smul(a[T[i][k][0]], b[T[i][k][1]]);
-            acc += T[i][k][2] > 0 ? t : -t;
+            int64_t t = smul(a[imuq_qmul_table[i][k][0]], b[imuq_qmul_table[i][k][1]]);
+            acc += imuq_qmul_table[i][k][2] > 0 ? t : -t;
         }
         p[i] = rnd64s(acc, 30);
     }
@@ -598,7 +580,7 @@ PHASE void incl_small(int32_t q[4], turn_q16_t *t)
     c25[0] = 0;
     for (i = 0; i < 3; i++) c25[i + 1] = rnd32(c[i], 5); /* c in Q25 */
     q30_to_q15(q, q15);
-    qmul_i32(q15, c25, t4);
+    imuq_qmul_i32(q15, c25, t4);
     for (i = 0; i < 4; i++) q[i] = sat_add(q[i], rnd32(t4[i], 10));
 }
 
@@ -816,7 +798,7 @@ PHASE void adapt_tilt(imuq_ahrs_q16_t *f)
      * to 2^-16), so every partial sum is at most |q_acc| |q_gyr| (Cauchy-Schwarz) < 2^31 */
     q30_to_q15(f->acc, a);
     q30_to_q15(f->gyr.q, b);
-    qmul_i32(a, b, q);
+    imuq_qmul_i32(a, b, q);
     rot_row_q15(q, 2, r);
     for (i = 0; i < 3; i++) {
         int64_t pz = 0;

@@ -1,5 +1,6 @@
 /* The heading module's integer bookkeeping both twins share: settings, the disturbance and new-field state
  * machine (heading.h), the magnetometer's dt. */
+#include <stddef.h>
 #include "heading_core.h"
 
 const imuq_heading_settings_t imuq_heading_settings_default_value = IMUQ_HEADING_SETTINGS_DEFAULT;
@@ -12,38 +13,51 @@ static uint32_t clampu(uint32_t v, uint32_t lo, uint32_t hi) { return v < lo ? l
 
 #define MAX_DT_US 1000000u /* a longer gap between magnetometer samples is integrated as 1 s */
 
+/* The ranges of the settings, tau_mag_us to heading_tol_mdeg in declaration order (imuq/heading.h): one run of
+ * uint32 (checked below), clamped by one loop (for flash). current_tau_us: 0 (no low-pass) or [1 ms, 10 s]. */
+#define N_RANGES 10
+static const uint32_t RANGE[N_RANGES][2] = {
+    {100000u, 600000000u}, {1000u, 10000000u}, {1000000u, 600000000u}, /* tau_mag, current_tau, ref_tau */
+    {1u, 100u}, {500u, 90000u}, {0u, 60000000u},                       /* norm_tol, dip_tol, undisturbed */
+    {1000000u, 600000000u}, {0u, 600000000u}, {0u, 1000000u},          /* new_field, new_field_first, rate */
+    {1000u, 180000u}};                                                 /* heading_tol */
+typedef char imuq_heading_settings_run_check[offsetof(imuq_heading_settings_t, heading_tol_mdeg) -
+                                             offsetof(imuq_heading_settings_t, tau_mag_us) == 4 * (N_RANGES - 1)
+                                             ? 1 : -1];
+
 void imuq_heading_settings_clamp(imuq_heading_settings_t *s)
 {
-    s->tau_mag_us = clampu(s->tau_mag_us, 100000u, 600000000u);
-    /* 0 (no low-pass) or [1 ms, 10 s] */
-    if (s->current_tau_us != 0u) s->current_tau_us = clampu(s->current_tau_us, 1000u, 10000000u);
-    s->ref_tau_us = clampu(s->ref_tau_us, 1000000u, 600000000u);
-    s->norm_tol_pct = clampu(s->norm_tol_pct, 1u, 100u);
-    s->dip_tol_mdeg = clampu(s->dip_tol_mdeg, 500u, 90000u);
-    s->undisturbed_us = clampu(s->undisturbed_us, 0u, 60000000u);
-    s->new_field_us = clampu(s->new_field_us, 1000000u, 600000000u);
-    s->new_field_first_us = clampu(s->new_field_first_us, 0u, 600000000u);
-    s->new_field_rate_mdps = clampu(s->new_field_rate_mdps, 0u, 1000000u);
-    s->heading_tol_mdeg = clampu(s->heading_tol_mdeg, 1000u, 180000u);
+    unsigned char *base = (unsigned char *)s + offsetof(imuq_heading_settings_t, tau_mag_us);
+    const int no_lowpass = s->current_tau_us == 0u;
+    int i;
+    for (i = 0; i < N_RANGES; i++) {
+        uint32_t *v = (uint32_t *)(void *)(base + 4 * i);
+        *v = clampu(*v, RANGE[i][0], RANGE[i][1]);
+    }
+    if (no_lowpass) s->current_tau_us = 0u;
 }
+
+/* us (<= 600 s) in 10 ms, rounded */
+static uint16_t cs_of(uint32_t us) { return (uint16_t)((us + 5000u) / 10000u); }
+
+/* mdeg (<= 180 000) -> rad x 2^13: x round(2^40 pi / 180000) / 2^27, rounded */
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
+__attribute__((noinline)) /* the 64-bit product once (flash) */
+#endif
+static uint16_t rad13_of(uint32_t mdeg) { return (uint16_t)(((uint64_t)mdeg * 19188373u + ((uint64_t)1 << 26)) >> 27); }
 
 void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_t *s)
 {
-    c->flags = 0u;
-    c->cand_hd13 = 0;
-    c->last_hash = 0u;
-    c->repeats = 0u;
-    c->und_us = 0u;
-    c->cand_us = 0u;
-    c->pend_us = 0u;
-    c->und_set_cs = (uint16_t)((s->undisturbed_us + 5000u) / 10000u);
-    c->new_cs = (uint16_t)((s->new_field_us + 5000u) / 10000u);
-    c->new_first_cs = (uint16_t)((s->new_field_first_us + 5000u) / 10000u);
+    unsigned char *z = (unsigned char *)c;
+    size_t k;
+    for (k = 0; k < sizeof *c; k++) z[k] = 0u; /* the timers, flags, the candidate's heading, the stuck test */
+    c->und_set_cs = cs_of(s->undisturbed_us);
+    c->new_cs = cs_of(s->new_field_us);
+    c->new_first_cs = cs_of(s->new_field_first_us);
     c->start_n = 1u;
     c->norm_tol_pct = (uint8_t)s->norm_tol_pct;
-    /* mdeg -> rad x 2^13: x round(2^40 pi / 180000) / 2^27, rounded */
-    c->dip_tol13 = (uint16_t)(((uint64_t)s->dip_tol_mdeg * 19188373u + ((uint64_t)1 << 26)) >> 27);
-    c->hd_tol13 = (uint16_t)(((uint64_t)s->heading_tol_mdeg * 19188373u + ((uint64_t)1 << 26)) >> 27);
+    c->dip_tol13 = rad13_of(s->dip_tol_mdeg);
+    c->hd_tol13 = rad13_of(s->heading_tol_mdeg);
 }
 
 static uint32_t add_sat(uint32_t a, uint32_t b) { return a > UINT32_MAX - b ? UINT32_MAX : a + b; }

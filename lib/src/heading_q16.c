@@ -78,7 +78,7 @@ FX_INLINE int64_t rsh64_c(int64_t v, uint64_t half, unsigned s)
 }
 
 /* round((a b + c d) / 2^30) of Q30 factors, saturated */
-static int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
+HQ_ARITH int32_t dot2(int32_t a, int32_t b, int32_t c, int32_t d)
 {
     return fx_sat32(RSH64(smul64(a, b) + smul64(c, d), 30));
 }
@@ -184,15 +184,18 @@ static int32_t disagreement(const imuq_heading_q16_t *h, const int32_t e[3])
 {
     const int32_t c = h->cs[0], s = h->cs[1];
     const int32_t cd = dot2(c, c, -s, s), sd = dot2(c, s, s, c); /* cos, sin delta, Q30 */
-    const int64_t x = RSH64(smul64(cd, e[0]) - smul64(sd, e[1]), 30);
-    const int64_t y = RSH64(smul64(sd, e[0]) + smul64(cd, e[1]), 30);
+    /* each |m| < 2^28 (IMUQ_HEADING_MAG_MAX_UT in Q16), so |e| < 2^29 and, |(cd, sd)| being 1, |x|, |y| < 2^30:
+     * dot2 never saturates (the same values as the 64-bit sums rounded) */
+    const int32_t x = dot2(cd, e[0], -sd, e[1]);
+    const int32_t y = dot2(sd, e[0], cd, e[1]);
     return atan2_29(x, y);
 }
 
 static int within(const int32_t nd[2], const int32_t r[2], uint32_t pct, int32_t dip_tol)
 {
-    const uint64_t dn = fx_uabs64((int64_t)nd[0] - r[0]);
-    return r[0] > 0 && dn * 100u < (uint64_t)pct * (uint32_t)r[0] && fx_uabs64((int64_t)nd[1] - r[1]) < (uint32_t)dip_tol;
+    const uint32_t dn = (uint32_t)fx_uabs64((int64_t)nd[0] - r[0]); /* < 2^32 */
+    return r[0] > 0 && fx_umul64(dn, 100u) < fx_umul64(pct, (uint32_t)r[0]) &&
+           fx_uabs64((int64_t)nd[1] - r[1]) < (uint32_t)dip_tol;
 }
 
 /* phase_test: the state machine's inputs, then its step (psi: the field's heading in the 6-axis frame, Q29) */
@@ -276,10 +279,8 @@ static void body_up(const imuq_ahrs_q16_t *f, int32_t up[3])
         a[i] = fx_round32(f->acc[i], 16);
         g[i] = fx_round32(f->gyr.q[i], 16);
     }
-    q[0] = fx_round32(a[0] * g[0] - a[1] * g[1] - a[2] * g[2] - a[3] * g[3], 14);
-    q[1] = fx_round32(a[0] * g[1] + a[1] * g[0] + a[2] * g[3] - a[3] * g[2], 14);
-    q[2] = fx_round32(a[0] * g[2] - a[1] * g[3] + a[2] * g[0] + a[3] * g[1], 14);
-    q[3] = fx_round32(a[0] * g[3] + a[1] * g[2] - a[2] * g[1] + a[3] * g[0], 14);
+    imuq_qmul_i32(a, g, q); /* Q28, exact */
+    for (i = 0; i < 4; i++) q[i] = fx_round32(q[i], 14);
     up[0] = fx_round32(2 * (q[1] * q[3] - q[0] * q[2]), 12);
     up[1] = fx_round32(2 * (q[2] * q[3] + q[0] * q[1]), 12);
     up[2] = fx_round32(q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3], 12);
@@ -291,14 +292,14 @@ static int32_t drift(imuq_heading_q16_t *h, const imuq_ahrs_q16_t *f, int32_t kd
 {
     int32_t up[3];
     int64_t rate = 0;
+    /* kdis up / (16 tau_mag): 1 / tau_mag per s in Q24 (r_mag = 2^32 / tau_us: < 2^28) */
+    const int32_t kp24 = learn ? (int32_t)((fx_umul64(h->r_mag, 1000000u) + 128u) >> 8) : 0;
     int i;
     body_up(f, up);
     for (i = 0; i < 3; i++) {
         if (learn) {
-            /* kdis up / (16 tau_mag): 1 / tau_mag per s in Q24 (r_mag = 2^32 / tau_us: < 2^28) */
-            const int64_t kp24 = (int64_t)((fx_umul64(h->r_mag, 1000000u) + 128u) >> 8);
             const int32_t d29 = mulr16(kdis, up[i]);
-            int64_t b = h->bv[i] + RSH64(smul64(d29, (int32_t)kp24), 22); /* Q29 x Q24 / 16 -> Q35 */
+            int64_t b = h->bv[i] + RSH64(smul64(d29, kp24), 22); /* Q29 x Q24 / 16 -> Q35 */
             if (b > BIAS_MAX35) b = BIAS_MAX35;
             if (b < -BIAS_MAX35) b = -BIAS_MAX35;
             h->bv[i] = (int32_t)b;

@@ -196,3 +196,22 @@ imuq_q16_t imuq_asin_q16(imuq_q16_t a)
     const int64_t r = imuq_atan_ratio_q30(ua << 8, c_q24);
     return (imuq_q16_t)(a < 0 ? -fx_rshift64(r, 14) : fx_rshift64(r, 14));
 }
+
+/* the Hamilton product as a table (one loop, for flash): p[i] = sum over k of sign a[ia] b[ib] */
+const signed char imuq_qmul_table[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
+                                                     {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
+                                                     {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
+                                                     {{0, 3, 1}, {1, 2, 1}, {2, 1, -1}, {3, 0, 1}}};
+
+void imuq_qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4])
+{
+    int i, k;
+    for (i = 0; i < 4; i++) {
+        int32_t acc = 0;
+        for (k = 0; k < 4; k++) {
+            const int32_t t = a[imuq_qmul_table[i][k][0]] * b[imuq_qmul_table[i][k][1]];
+            acc += imuq_qmul_table[i][k][2] > 0 ? t : -t;
+        }
+        p[i] = acc;
+    }
+}

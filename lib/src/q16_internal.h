@@ -1,4 +1,5 @@
-/* Private: high-precision (Q30) trigonometry cores shared by q16.c and quat_q16.c. */
+/* Private: high-precision (Q30) trigonometry cores shared by q16.c and quat_q16.c, and the small-integer
+ * quaternion product the filter's modules share. */
 #ifndef IMUQ_Q16_INTERNAL_H
 #define IMUQ_Q16_INTERNAL_H
 
@@ -12,5 +13,12 @@ void imuq_sincos_q46(int64_t x_q46, int64_t *sin_q30, int64_t *cos_q30);
 int64_t imuq_atan_ratio_q30(uint64_t num, uint64_t den);
 /* atan2 of signed magnitudes (|y|, |x| < 2^33) in (-pi, pi] as Q30. */
 int64_t imuq_atan2_q30(int64_t y, int64_t x);
+
+/* The Hamilton product a (x) b of small-integer quaternions, exact in 32 bits: for |a| |b| < 2^31 (e.g. two
+ * near-unit quaternions in Q15) every partial sum is below 2^31 by Cauchy-Schwarz, so no rounding and no order
+ * dependence; p may not alias a or b. */
+void imuq_qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4]);
+/* The Hamilton product's table: (a (x) b)[i] = sum over k of t[2] a[t[0]] b[t[1]], t = imuq_qmul_table[i][k]. */
+extern const signed char imuq_qmul_table[4][4][3];
 
 #endif
