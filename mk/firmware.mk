@@ -22,12 +22,12 @@ FW_NOMAG := -DSIM_MAG=0
 # imuq-mag: the test profile with the magnetometer, and a magnet on the board from model ms 16000 to 20000
 FW_MAG_DIST := -DSIM_MAG_DIST_ON_MS=16000u -DSIM_MAG_DIST_OFF_MS=20000u
 # The firmware's magnetometer support (FW_MAG, firmware/app/app.h): on qemu-m3 in every image (the 6-axis test
-# images find no chip on the bus: SIM_MAG=0); on qemu-m0 the heading module does not fit the 32 KB budget beside the
-# simulated MPU-6050 (docs/FIRMWARE.md): its product and 6-axis images are built without it (FW_MAG=0), its 9-axis
-# test image imuq-mag with it on the test memory map (link-test.ld), reported by fw-size against the budget.
+# images find no chip on the bus: SIM_MAG=0); on qemu-m0 in the 9-axis images (imuq-mag, imuq-magsat), linked on the
+# product's 32 KB / 6 KB memory map like every qemu-m0 image (the link fails beyond it; docs/FIRMWARE.md, Sizes),
+# while its product and 6-axis images are built without it (FW_MAG=0: the 9-axis images have 16 B to spare, the
+# benchmark image's measuring code would not fit beside the heading).
 FW_MAGDEF_qemu-m3 :=
 FW_MAGDEF_qemu-m0 := -DFW_MAG=0
-FW_MAGLD_qemu-m0 := firmware/boards/qemu-m0/link-test.ld
 FW_BOARD_SRCS = $(sort $(wildcard firmware/boards/$(1)/*.c)) firmware/boards/common/startup_common.c \
                 firmware/boards/common/uart_ring.c firmware/boards/common/data_ready.c \
                 firmware/boards/common/hal_cortexm.c
@@ -118,8 +118,7 @@ FIRMWARE_TARGETS += fw
 # then where it goes, by part of the project (bench/fw_parts.py).
 fw-size: $(FW_IMAGES)
 	@bash scripts/fw-size.sh $(FW_BUILD)/qemu-m0/imuq.elf:32768:6144 $(FW_BUILD)/qemu-m3/imuq.elf::: \
-	  $(FW_BUILD)/stm32f411/imuq.elf::: $(FW_BUILD)/qemu-m0/imuq-mag.elf:::
-	@echo "qemu-m0 imuq-mag (9-axis) against the 32 KB / 6 KB budget: not yet within it (docs/FIRMWARE.md, Sizes)"
+	  $(FW_BUILD)/stm32f411/imuq.elf::: $(FW_BUILD)/qemu-m0/imuq-mag.elf:32768:6144
 	@$(PYTHON) bench/fw_parts.py $(FW_BUILD)/qemu-m0/imuq.elf $(FW_BUILD)/qemu-m3/imuq.elf $(FW_BUILD)/stm32f411/imuq.elf \
 	  $(FW_BUILD)/qemu-m0/imuq-mag.elf
 SIZE_TARGETS += fw-size
