@@ -31,21 +31,31 @@ def _regs(lst: str) -> int:
 
 def parse(elf: str) -> Tuple[Dict[str, int], Dict[str, Set[str]], Dict[str, bool]]:
     """frames (bytes), callees and 'has an indirect call' per function; a tail call (b to a function's start, after the
-    epilogue) is named "callee@tail": it runs in the caller's place, not below its frame"""
+    epilogue) is named "callee@tail": it runs in the caller's place, not below its frame. Functions are told apart by
+    address: a static name that two files both define (the twins' phase_step, incl_lowpass, ...) is named
+    "name:address" (hex) wherever it occurs, so neither twin's path goes through the other's function."""
     dis = subprocess.run(["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf], capture_output=True,
                          text=True, check=True).stdout
+    count: Dict[str, int] = {}
+    for line in dis.splitlines():
+        m = FUNC.match(line)
+        if m:
+            count[m.group(2)] = count.get(m.group(2), 0) + 1
+
+    def label(addr: int, name: str) -> str:
+        return f"{name}:{addr:x}" if count.get(name, 0) > 1 else name
+
     frames: Dict[str, int] = {}
     calls: Dict[str, Set[str]] = {}
     indirect: Dict[str, bool] = {}
-    starts: Set[str] = set()
-    addr_of: Dict[str, int] = {}
+    starts: Set[int] = set()
     cur = None
     for line in dis.splitlines():
         m = FUNC.match(line)
         if m:
-            cur = m.group(2)
-            addr_of[cur] = int(m.group(1), 16)
-            starts.add(cur)
+            addr = int(m.group(1), 16)
+            cur = label(addr, m.group(2))
+            starts.add(addr)
             frames[cur], calls[cur], indirect[cur] = 0, set(), False
             continue
         m = INSN.match(line)
@@ -61,14 +71,20 @@ def parse(elf: str) -> Tuple[Dict[str, int], Dict[str, Set[str]], Dict[str, bool
             frames[cur] += int(args.split("#")[1], 0)
         elif op in ("bl", "b", "b.w", "b.n") or op.startswith("b") and len(op) <= 5 and op not in ("bic", "bics", "bkpt"):
             t = TARGET.match(args)
-            if t and op == "bl":
-                calls[cur].add(t.group(2))
-            elif t and t.group(2) != cur and int(t.group(1), 16) == addr_of.get(t.group(2)):
-                calls[cur].add(t.group(2) + "@tail")
+            if t is None:
+                continue
+            addr = int(t.group(1), 16)
+            if addr not in starts and op != "bl":
+                continue  # a branch inside a function (or to a label after one)
+            callee = label(addr, t.group(2))
+            if op == "bl":
+                calls[cur].add(callee)
+            elif callee != cur:
+                calls[cur].add(callee + "@tail")
         elif op.startswith("blx"):
             indirect[cur] = True
     for f in calls:
-        calls[f] = {c for c in calls[f] if c.split("@")[0] in starts and c.split("@")[0] != f}
+        calls[f] = {c for c in calls[f] if c.split("@")[0] in frames and c.split("@")[0] != f}
     return frames, calls, indirect
 
 
