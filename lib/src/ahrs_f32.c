@@ -135,18 +135,35 @@ static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a
     sums_reset_est(f);
 }
 
+/* The per-sample path: in line on an FPU (HOT: one frame, the sample's values in registers), as before without one
+ * (every operation is a call there, and code size counts: HOT_PHASE stays a PHASE, out of line) */
+#if IMUQ_F32_SOFT || !defined(__GNUC__)
+#define HOT static
+#define HOT_PHASE PHASE
+#else
+#define HOT static inline __attribute__((always_inline))
+#define HOT_PHASE HOT
+#endif
+
+/* u clamped to +-U_MAX (a NaN to -U_MAX); on an FPU one comparison when it is in range (the usual case) */
+#if IMUQ_F32_SOFT
+#define clamp_u(v) clampf((v), -U_MAX, U_MAX)
+#else
+HOT float clamp_u(float v) { return IMUQ_FABSF(v) <= U_MAX ? v : clampf(v, -U_MAX, U_MAX); }
+#endif
+
 /* Strapdown (per sample): q_gyr carried by the corrected rate (1 + scale) (gyro - bias) over dt; u = gyro - bias
  * (clamped) for the regressor. */
-static void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
+HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
 {
     imuq_vec3_f32_t w;
     float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
     w.x = (1.0f + f->x[3]) * u0;
     w.y = (1.0f + f->x[4]) * u1;
     w.z = (1.0f + f->x[5]) * u2;
-    u[0] = clampf(u0, -U_MAX, U_MAX);
-    u[1] = clampf(u1, -U_MAX, U_MAX);
-    u[2] = clampf(u2, -U_MAX, U_MAX);
+    u[0] = clamp_u(u0);
+    u[1] = clamp_u(u1);
+    u[2] = clamp_u(u2);
     /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
      * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
     if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
@@ -186,8 +203,8 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
         f->usum[3 * (i)] += (r0) * u0; f->usum[3 * (i) + 1] += (r1) * u1; f->usum[3 * (i) + 2] += (r2) * u2; \
         if (accel_ok) f->ai_sum[i] += (r0) * a0 + (r1) * a1 + (r2) * a2; \
     } while (0)
-static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
-                             const float u[3])
+HOT void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
+                          const float u[3])
 {
     const float w = f->gyr.q.w, x = f->gyr.q.x, y = f->gyr.q.y, z = f->gyr.q.z; /* R(q_gyr) as rot_f32 */
     const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
@@ -287,16 +304,26 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
     }
 }
 
-/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given) */
-static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
+/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given); out of
+ * line (rare), the product written out (imuq_quat_mul_f32's operations in its order: the same result, without the
+ * call's frame below the turn's) */
+PHASE void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
 {
-    imuq_quat_f32_t s;
+    imuq_quat_f32_t s, a = f->acc, p;
     float sn;
     s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
     if (s.w <= 1e-6f && IMUQ_FABSF(s.x) + IMUQ_FABSF(s.y) + IMUQ_FABSF(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
     sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
     s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
-    f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
+#if IMUQ_F32_SOFT
+    p = imuq_quat_mul_f32(a, s); /* (without an FPU the call: code size) */
+#else
+    p.w = a.w * s.w - a.x * s.x - a.y * s.y - a.z * s.z;
+    p.x = a.w * s.x + a.x * s.w + a.y * s.z - a.z * s.y;
+    p.y = a.w * s.y - a.x * s.z + a.y * s.w + a.z * s.x;
+    p.z = a.w * s.z + a.x * s.y - a.y * s.x + a.z * s.w;
+#endif
+    f->acc = imuq_quat_normalize_f32(p);
 }
 
 /* the inclination's second step: the correction from the low-pass's direction */
@@ -534,7 +561,7 @@ typedef struct {
 
 /* The per-sample part (its arrays in its own frame, off the deferred steps' stack), as ahrs_q16.c: returns the
  * flags and in s->end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
-PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     const float *g = s->g, *a = s->a;
     float u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
@@ -557,11 +584,12 @@ PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us,
             fl = imuq_ahrs_core_initialised(&f->core, fl);
             return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
-        phase_strapdown(f, g, dt_us, u); /* before the first usable accelerometer sample: the gyro alone */
-        return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+    } else if (dt_us == 0) {
+        return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     }
-    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     phase_strapdown(f, g, dt_us, u);
+    /* before the first usable accelerometer sample: the gyro alone */
+    if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     phase_accumulate(f, g, a, accel_ok, u);
     s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
@@ -569,7 +597,7 @@ PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us,
 
 /* The update, as ahrs_q16.c: the per-sample phases, then at a block's end what is still due of the latched
  * blocks (low sample rates only), the rest step and the latch, else one deferred step. */
-static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+HOT_PHASE uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     fl = phase_sample(f, s, dt_us, fl);
     if (s->end < 0) return fl;
@@ -577,7 +605,7 @@ static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint
         uint32_t bfl = fl | f->core.sub_flags;
         while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
         fl = phase_block_end(f, fl, s->end, bfl);
-    } else {
+    } else if (f->core.incl_pend || f->core.est_stage) { /* a deferred step is due (most updates: none) */
         fl = phase_step(f, fl);
     }
     return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
