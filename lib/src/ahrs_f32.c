@@ -110,9 +110,16 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
 
 /* ---- phases (the same in ahrs_q16.c) ---- */
 
+/* (on an FPU out of line: the sample's values stay in registers on the usual path) */
+#if IMUQ_F32_SOFT
+#define INIT_PHASE static
+#else
+#define INIT_PHASE PHASE
+#endif
+
 /* First usable accelerometer sample: attitude with that "up" (shortest rotation to earth z, heading 0); the
  * low-passes start from this sample. */
-static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a[3])
+INIT_PHASE void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a[3])
 {
     const imuq_quat_f32_t id = {1.0f, 0.0f, 0.0f, 0.0f};
     float n = IMUQ_SQRTF(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), r;
@@ -565,22 +572,38 @@ HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt
 {
     const float *g = s->g, *a = s->a;
     float u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    int i, accel_ok = s->accel_ok;
+    int accel_ok = s->accel_ok;
+#if IMUQ_F32_SOFT
+    int i;
+#endif
     s->end = -1;
     if (accel_ok && a2 < 1.0f / 256.0f) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
     if (s->sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
     else {
         if (a2 < 0.81f || a2 > 1.21f) fl |= IMUQ_AHRS_FLAG_ACCEL_MOVING;
+#if IMUQ_F32_SOFT
         for (i = 0; i < 3; i++) f->accel_g[i] = a[i];
+#else
+        f->accel_g[0] = a[0]; f->accel_g[1] = a[1]; f->accel_g[2] = a[2];
+#endif
     }
     if (imuq_ahrs_core_cal_take(&f->core, fl)) {
         if (f->core.cal_n == 1) { f->cal_sum[0] = f->cal_sum[1] = f->cal_sum[2] = 0.0f; f->cal_moved = 0; }
+#if IMUQ_F32_SOFT
         for (i = 0; i < 3; i++) f->cal_sum[i] += g[i];
+#else
+        f->cal_sum[0] += g[0]; f->cal_sum[1] += g[1]; f->cal_sum[2] += g[2];
+#endif
     }
     if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) {
         if (accel_ok) {
+#if IMUQ_F32_SOFT
             phase_initialise(f, g, a);
+#else
+            const float gi[3] = {g[0], g[1], g[2]}, ai[3] = {a[0], a[1], a[2]}; /* copies: s stays in registers */
+            phase_initialise(f, gi, ai);
+#endif
             fl = imuq_ahrs_core_initialised(&f->core, fl);
             return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
@@ -614,16 +637,27 @@ HOT_PHASE uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, u
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
  * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 0 when the gyro is not finite (the
  * sample is ignored), else 1 */
-PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, sample_f32_t *s)
+#if IMUQ_F32_SOFT
+#define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
+#define CLIP_G3() do { for (i = 0; i < 3; i++) CLIP_G(i); } while (0)
+#define SI_PHASE PHASE
+#else /* on an FPU in line and written out: the sample in registers */
+#define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
+#define CLIP_G3() do { CLIP_G(0); CLIP_G(1); CLIP_G(2); } while (0)
+#define SI_PHASE HOT
+#endif
+SI_PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, sample_f32_t *s)
 {
     float fs = f->gyro_fs, *g = s->g;
-    int sat = 0, accel_ok, i;
+    int sat = 0, accel_ok;
+#if IMUQ_F32_SOFT
+    int i;
+#else
+    s->sat = s->accel_ok = 0; s->a[0] = s->a[1] = s->a[2] = 0.0f; /* (in line: defined on every path for the compiler) */
+#endif
     if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return 0;
     g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
-    for (i = 0; i < 3; i++) {
-        if (g[i] >= fs) { g[i] = fs; sat = 1; }
-        if (g[i] <= -fs) { g[i] = -fs; sat = 1; }
-    }
+    CLIP_G3();
     accel_ok = IMUQ_FABSF(accel.x) < 1e6f && IMUQ_FABSF(accel.y) < 1e6f && IMUQ_FABSF(accel.z) < 1e6f;
     s->a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
     s->a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
@@ -632,6 +666,8 @@ PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32
     s->accel_ok = accel_ok;
     return 1;
 }
+#undef CLIP_G
+#undef CLIP_G3
 
 uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
 {
@@ -646,6 +682,7 @@ uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec
 
 /* counts -> rad/s and g; an axis is at full scale when count + 32766 (as uint16) is above 65532 (+-32767 and
  * -32768) */
+#if IMUQ_F32_SOFT
 static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f32_t *s)
 {
     float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
@@ -656,6 +693,20 @@ static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f3
     s->g[0] = (float)raw->gx * gk; s->g[1] = (float)raw->gy * gk; s->g[2] = (float)raw->gz * gk;
     s->a[0] = (float)raw->ax * lsb; s->a[1] = (float)raw->ay * lsb; s->a[2] = (float)raw->az * lsb;
 }
+#else
+/* on an FPU: the counts from their registers, the tests without branches */
+#define FULL(v) ((uint16_t)((v) + 32766) > 65532u)
+HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *rp, sample_f32_t *s)
+{
+    const imuq_raw_t raw = *rp;
+    float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
+    s->sat = FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
+    s->accel_ok = !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
+    s->g[0] = (float)raw.gx * gk; s->g[1] = (float)raw.gy * gk; s->g[2] = (float)raw.gz * gk;
+    s->a[0] = (float)raw.ax * lsb; s->a[1] = (float)raw.ay * lsb; s->a[2] = (float)raw.az * lsb;
+}
+#undef FULL
+#endif
 
 uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
