@@ -26,6 +26,7 @@ static void svf(float *v, float *y, float x, float k)
 }
 static float lp_k(float w, uint32_t t_us) { float k = w * (float)t_us * 1e-6f; return k > K_MAX ? K_MAX : k; }
 
+#if IMUQ_F32_SOFT
 /* R(q) (body -> frame of q), row-major */
 static void rot_f32(imuq_quat_f32_t q, float r[9])
 {
@@ -34,6 +35,16 @@ static void rot_f32(imuq_quat_f32_t q, float r[9])
     r[3] = 2.0f * (x * y + w * z); r[4] = 1.0f - 2.0f * (x * x + z * z); r[5] = 2.0f * (y * z - w * x);
     r[6] = 2.0f * (x * z - w * y); r[7] = 2.0f * (y * z + w * x); r[8] = 1.0f - 2.0f * (x * x + y * y);
 }
+#else
+/* on an FPU row i of R(q) alone (rot_f32's entries, the same operations) */
+static void rot_row(imuq_quat_f32_t q, int i, float r[3])
+{
+    float w = q.w, x = q.x, y = q.y, z = q.z;
+    if (i == 0) { r[0] = 1.0f - 2.0f * (y * y + z * z); r[1] = 2.0f * (x * y - w * z); r[2] = 2.0f * (x * z + w * y); }
+    else if (i == 1) { r[0] = 2.0f * (x * y + w * z); r[1] = 1.0f - 2.0f * (x * x + z * z); r[2] = 2.0f * (y * z - w * x); }
+    else { r[0] = 2.0f * (x * z - w * y); r[1] = 2.0f * (y * z + w * x); r[2] = 1.0f - 2.0f * (x * x + y * y); }
+}
+#endif
 
 static float rinv_of(const float v[3])
 {
@@ -374,6 +385,7 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
 /* One scalar Kalman measurement z - h.x = e with variance wv, in four steps as ahrs_q16.c: kalman_begin for the
  * bias block, then the scale block (their parts of P h and s = h P h + wv into the step's scratch), kalman_apply
  * for either block. */
+#if IMUQ_F32_SOFT
 PHASE void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
 {
     float s = blk ? f->sc_s : wv;
@@ -399,6 +411,38 @@ PHASE void kalman_apply(imuq_ahrs_f32_t *f, int blk)
     }
     for (i = i0; i < i0 + 3; i++) if (!(f->p[PIDX[i][i]] >= 0.0f)) f->p[PIDX[i][i]] = 0.0f;
 }
+#else
+/* on an FPU written out (the block's packed entries: diagonal 0, 3, 5; off it 1, 2, 4), the same operations in the
+ * same order */
+PHASE void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
+{
+    const float *p = &f->p[6 * blk], *hb = &h[3 * blk];
+    float s = blk ? f->sc_s : wv, h0 = hb[0], h1 = hb[1], h2 = hb[2];
+    float s0 = 0.0f + p[0] * h0 + p[1] * h1 + p[2] * h2;
+    float s1 = 0.0f + p[1] * h0 + p[3] * h1 + p[4] * h2;
+    float s2 = 0.0f + p[2] * h0 + p[4] * h1 + p[5] * h2;
+    float *sc = &f->sc[3 * blk];
+    s += h0 * s0;
+    s += h1 * s1;
+    s += h2 * s2;
+    sc[0] = s0; sc[1] = s1; sc[2] = s2;
+    f->sc_e = e;
+    f->sc_s = s;
+}
+PHASE void kalman_apply(imuq_ahrs_f32_t *f, int blk)
+{
+    const float *ph = &f->sc[3 * blk];
+    float *p = &f->p[6 * blk], *x = &f->x[3 * blk];
+    float s = f->sc_s, e = f->sc_e, ph0 = ph[0], ph1 = ph[1], ph2 = ph[2], k;
+    if (!(s > 0.0f)) return;
+    k = ph0 / s; x[0] += k * e; p[0] -= k * ph0; p[1] -= k * ph1; p[2] -= k * ph2;
+    k = ph1 / s; x[1] += k * e; p[3] -= k * ph1; p[4] -= k * ph2;
+    k = ph2 / s; x[2] += k * e; p[5] -= k * ph2;
+    if (!(p[0] >= 0.0f)) p[0] = 0.0f;
+    if (!(p[3] >= 0.0f)) p[3] = 0.0f;
+    if (!(p[5] >= 0.0f)) p[5] = 0.0f;
+}
+#endif
 
 /* Estimator (per estimator block, in steps over the updates after it): regressor rows H = [R, -R diag(rate)]
  * (rows x, y of R = R_acc R_gyr, body -> earth) as R_acc times the latched block's sums (R_acc moves by the small
@@ -410,6 +454,7 @@ static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | 
 
 /* regressor row i in two halves, as ahrs_q16.c: part 0 the bias entries (kept in the step's scratch), part 1 the
  * scale entries and the rest of the product with the estimate */
+#if IMUQ_F32_SOFT
 PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 {
     float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
@@ -433,6 +478,28 @@ PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
     if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
     else svf(&f->h_v[12 + i], &f->h_y[12 + i], f->sc_s + acc, k);
 }
+#else
+/* on an FPU: row i of R_acc alone, the sums by their indices (the same operations in the same order) */
+PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
+{
+    float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
+    float w = est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot;
+    float k = w * t > K_MAX ? K_MAX : w * t, r[3], acc = 0.0f;
+    const float *sum = part ? f->usum_p : f->gsum_p, *xe = &f->x[3 * part];
+    float *hv = &f->h_v[6 * i + 3 * part], *hy = &f->h_y[6 * i + 3 * part];
+    int j;
+    rot_row(f->acc, i, r);
+    for (j = 0; j < 3; j++) {
+        float gb = 0.0f + r[0] * sum[j] + r[1] * sum[3 + j] + r[2] * sum[6 + j], hin;
+        if (part == 0) hin = f->sc[j] = gb * hn;
+        else hin = -gb * hn;
+        acc += hin * xe[j];
+        svf(&hv[j], &hy[j], hin, k);
+    }
+    if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
+    else svf(&f->h_v[12 + i], &f->h_y[12 + i], f->sc_s + acc, k);
+}
+#endif
 
 /* q_acc renormalised, 1/|y| refreshed, the process noise of the block's length added */
 PHASE void est_prepare(imuq_ahrs_f32_t *f)
@@ -458,10 +525,13 @@ PHASE void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
         kalman_begin(f, h, clampf(f->rg_y[i] - f->x[i], -1024.0f * f->sb0, 1024.0f * f->sb0),
                      f->wr * inv + f->sr2, blk);
     } else {
-        float e;
+        float e, *r = &ra[3 * i];
+#if IMUQ_F32_SOFT
         rot_f32(f->acc, ra);
-        e = -(ra[3 * i] * f->phi_p[0] + ra[3 * i + 1] * f->phi_p[1] + ra[3 * i + 2] * f->phi_p[2]) * inv +
-            f->h_y[12 + i];
+#else
+        rot_row(f->acc, i, r);
+#endif
+        e = -(r[0] * f->phi_p[0] + r[1] * f->phi_p[1] + r[2] * f->phi_p[2]) * inv + f->h_y[12 + i];
         for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
         kalman_begin(f, &f->h_y[6 * i], clampf(e, -f->clip, f->clip), f->wm * inv + f->sm2, blk);
     }
