@@ -162,6 +162,13 @@ INIT_PHASE void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const flo
 #define HOT static inline __attribute__((always_inline))
 #define HOT_PHASE HOT
 #endif
+/* the entries on an FPU: every call in them in line but the phases' (PHASE: noinline) and other files' (the
+ * per-sample helpers of ahrs_core.h and f32_internal.h too, which -Os calls once there are two entries) */
+#if IMUQ_F32_SOFT || !defined(__GNUC__)
+#define ENTRY
+#else
+#define ENTRY __attribute__((flatten))
+#endif
 
 /* u clamped to +-U_MAX (a NaN to -U_MAX); on an FPU one comparison when it is in range (the usual case) */
 #if IMUQ_F32_SOFT
@@ -739,7 +746,7 @@ SI_PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_
 #undef CLIP_G
 #undef CLIP_G3
 
-uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
+ENTRY uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
 {
     sample_f32_t s;
     int ok = si_input(f, gyro, accel, &s);
@@ -778,7 +785,7 @@ HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *rp, sample_f32_t 
 #undef FULL
 #endif
 
-uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
+ENTRY uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
     sample_f32_t s;
