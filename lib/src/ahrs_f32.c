@@ -6,6 +6,14 @@
 #include "f32_internal.h"
 #include <math.h>
 
+/* the deferred steps' short loops unrolled on an FPU (-Os keeps them, and their index arithmetic costs as much
+ * as their bodies); the same operations in the same order */
+#if !IMUQ_F32_SOFT && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define UNROLL _Pragma("GCC unroll 9")
+#else
+#define UNROLL
+#endif
+
 #define SQRT2F 1.41421356f
 #define DEG2RAD 0.0174532925f
 #define K_MAX 0.5f           /* largest inclination low-pass factor (stability of the state-variable filter) */
@@ -55,13 +63,13 @@ static float rinv_of(const float v[3])
 static void sums_reset_sub(imuq_ahrs_f32_t *f)
 {
     int i;
-    for (i = 0; i < 3; i++) f->ai_sum[i] = f->g_sum[i] = f->a_sum[i] = 0.0f;
+    UNROLL for (i = 0; i < 3; i++) f->ai_sum[i] = f->g_sum[i] = f->a_sum[i] = 0.0f;
 }
 static void sums_reset_est(imuq_ahrs_f32_t *f)
 {
     int i;
-    for (i = 0; i < 9; i++) f->gsum[i] = f->usum[i] = 0.0f;
-    for (i = 0; i < 3; i++) f->phi[i] = 0.0f;
+    UNROLL for (i = 0; i < 9; i++) f->gsum[i] = f->usum[i] = 0.0f;
+    UNROLL for (i = 0; i < 3; i++) f->phi[i] = 0.0f;
 }
 
 void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
@@ -253,7 +261,7 @@ PHASE uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
     int i, still, seed = f->core.rest_seed;
     float dg = 0.0f, da = 0.0f;
     f->core.rest_seed = 0;
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float m = f->g_sum[i] * inv;
         if (seed) f->rg_y[i] = m;
         float d = m - f->rg_y[i];
@@ -263,7 +271,7 @@ PHASE uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
     f->ms_g = seed ? 0.0f : f->ms_g + k * (dg - f->ms_g);
     if (na > 0) {
         float ia = 1.0f / (float)na;
-        for (i = 0; i < 3; i++) {
+        UNROLL for (i = 0; i < 3; i++) {
             float m = f->a_sum[i] * ia;
             if (seed) f->ra_y[i] = m;
             float d = m - f->ra_y[i];
@@ -285,7 +293,7 @@ static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3], u
 {
     float d2 = 0.0f, dz = 0.0f, k = (float)t * f->k_l, kn;
     int i;
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float d = clampf(ai[i] - f->lp_y[i], -0.5f, 0.5f);
         d2 += d * d;
         dz += d * z[i];
@@ -316,9 +324,9 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
     int i;
     f->core.incl_pend = 2;
     up_f32(f->acc, z);
-    for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
+    UNROLL for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
     lin_level(f, ai, z, t);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         if (avg) { /* start-up: the running mean */
             f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
             f->lp_v[i] = f->lp_c[i] = 0.0f;
@@ -365,9 +373,9 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
         if (!(n2 > 1.0f / 1024.0f)) return; /* |y| <= 1/32 g: no direction */
         r = 1.0f / IMUQ_SQRTF(n2);
     }
-    for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
+    UNROLL for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
     dot = n[0] * z[0] + n[1] * z[1] + n[2] * z[2];
-    for (i = 0; i < 3; i++) d[i] = n[i] - dot * z[i];
+    UNROLL for (i = 0; i < 3; i++) d[i] = n[i] - dot * z[i];
     c[0] = 0.5f * (d[1] * z[2] - d[2] * z[1]);
     c[1] = 0.5f * (d[2] * z[0] - d[0] * z[2]);
     c[2] = 0.5f * (d[0] * z[1] - d[1] * z[0]);
@@ -379,7 +387,7 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
     } else {
         incl_arc(f, dot, c);
     }
-    for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
+    UNROLL for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
 }
 
 /* the inclination's two steps (part 0: the low-pass, 1: the turn) */
@@ -515,7 +523,7 @@ PHASE void est_prepare(imuq_ahrs_f32_t *f)
     int i;
     f->acc = imuq_quat_normalize_f32(f->acc);
     f->rinv = rinv_of(f->lp_y);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float *pb = &f->p[PIDX[i][i]], *ps = &f->p[PIDX[3 + i][3 + i]];
         if (*pb < f->pb0) *pb = *pb + f->vb * t > f->pb0 ? f->pb0 : *pb + f->vb * t;
         if (*ps < f->ps0) *ps = *ps + f->vs * t > f->ps0 ? f->ps0 : *ps + f->vs * t;
@@ -549,7 +557,7 @@ PHASE int est_finish(imuq_ahrs_f32_t *f)
 {
     int i;
     if (est_learns(f->core.pend_est_fl)) {
-        for (i = 0; i < 3; i++) {
+        UNROLL for (i = 0; i < 3; i++) {
             f->x[i] = clampf(f->x[i], -f->bmax, f->bmax);
             f->x[3 + i] = clampf(f->x[3 + i], -f->smax, f->smax);
         }
@@ -622,10 +630,10 @@ PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end, uint32_
     int i;
     fl = phase_rest(f, fl);
     bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
-    for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
+    UNROLL for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
     if (end & IMUQ_AHRS_END_EST) {
-        for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
-        for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
+        UNROLL for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
+        UNROLL for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
         sums_reset_est(f);
     }
     imuq_ahrs_core_latch(&f->core, end, bfl);
