@@ -504,7 +504,7 @@ PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
     float *hv = &f->h_v[6 * i + 3 * part], *hy = &f->h_y[6 * i + 3 * part];
     int j;
     rot_row(f->acc, i, r);
-    for (j = 0; j < 3; j++) {
+    UNROLL for (j = 0; j < 3; j++) {
         float gb = 0.0f + r[0] * sum[j] + r[1] * sum[3 + j] + r[2] * sum[6 + j], hin;
         if (part == 0) hin = f->sc[j] = gb * hn;
         else hin = -gb * hn;
@@ -536,7 +536,7 @@ PHASE void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
     float inv = 1e6f / (float)f->core.pend_est_time, h[6], ra[9];
     int j;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
-        for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
+        UNROLL for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
         kalman_begin(f, h, clampf(f->rg_y[i] - f->x[i], -1024.0f * f->sb0, 1024.0f * f->sb0),
                      f->wr * inv + f->sr2, blk);
     } else {
@@ -547,7 +547,7 @@ PHASE void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
         rot_row(f->acc, i, r);
 #endif
         e = -(r[0] * f->phi_p[0] + r[1] * f->phi_p[1] + r[2] * f->phi_p[2]) * inv + f->h_y[12 + i];
-        for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
+        UNROLL for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
         kalman_begin(f, &f->h_y[6 * i], clampf(e, -f->clip, f->clip), f->wm * inv + f->sm2, blk);
     }
 }
@@ -578,9 +578,9 @@ PHASE void adapt_tilt(imuq_ahrs_f32_t *f)
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
     z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         tr += f->p[PIDX[i][i]];
-        for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
+        UNROLL for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
     }
     f->sc_s = 0.5f * (tr - zpz);
 }
