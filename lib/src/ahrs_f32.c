@@ -779,18 +779,22 @@ static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f3
     s->a[0] = (float)raw->ax * lsb; s->a[1] = (float)raw->ay * lsb; s->a[2] = (float)raw->az * lsb;
 }
 #else
-/* on an FPU: the counts from their registers, the tests without branches */
+/* on an FPU: the tests without branches, and none when the sum of the squared counts is below 32767^2 (no
+ * count at full scale: the usual case) */
 #define FULL(v) ((uint16_t)((v) + 32766) > 65532u)
+#define SQ(v) ((uint32_t)((int32_t)(v) * (int32_t)(v)))
 HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *rp, sample_f32_t *s)
 {
     const imuq_raw_t raw = *rp;
     float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
-    s->sat = FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
-    s->accel_ok = !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
+    s->sat = SQ(raw.gx) + SQ(raw.gy) + SQ(raw.gz) < 32767u * 32767u ? 0 : FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
+    s->accel_ok = SQ(raw.ax) + SQ(raw.ay) + SQ(raw.az) < 32767u * 32767u ? 1 :
+                  !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
     s->g[0] = (float)raw.gx * gk; s->g[1] = (float)raw.gy * gk; s->g[2] = (float)raw.gz * gk;
     s->a[0] = (float)raw.ax * lsb; s->a[1] = (float)raw.ay * lsb; s->a[2] = (float)raw.az * lsb;
 }
 #undef FULL
+#undef SQ
 #endif
 
 ENTRY uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
