@@ -199,12 +199,12 @@ HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt
     u[2] = clamp_u(u2);
     /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
      * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
-    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
-    while (dt_us > 0) {
+    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f) || dt_us == 0) return;
+    do {
         uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
         imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
         dt_us -= st;
-    }
+    } while (dt_us > 0);
 }
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
