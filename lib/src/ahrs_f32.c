@@ -199,12 +199,21 @@ HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt
     u[2] = clamp_u(u2);
     /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
      * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
+#if IMUQ_F32_SOFT
+    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
+    while (dt_us > 0) {
+        uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
+        imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
+        dt_us -= st;
+    }
+#else /* one test fewer per sample */
     if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f) || dt_us == 0) return;
     do {
         uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
         imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
         dt_us -= st;
     } while (dt_us > 0);
+#endif
 }
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
@@ -337,9 +346,21 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
     }
 }
 
-/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given); out of
- * line (rare), the product written out (imuq_quat_mul_f32's operations in its order: the same result, without the
- * call's frame below the turn's) */
+/* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given) */
+#if IMUQ_F32_SOFT
+static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
+{
+    imuq_quat_f32_t s;
+    float sn;
+    s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
+    if (s.w <= 1e-6f && IMUQ_FABSF(s.x) + IMUQ_FABSF(s.y) + IMUQ_FABSF(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
+    sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
+    s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
+    f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
+}
+#else
+/* on an FPU out of line (rare), the product written out (imuq_quat_mul_f32's operations in its order: the same
+ * result, without the call's frame below the turn's) */
 PHASE void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
 {
     imuq_quat_f32_t s, a = f->acc, p;
@@ -348,16 +369,13 @@ PHASE void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
     if (s.w <= 1e-6f && IMUQ_FABSF(s.x) + IMUQ_FABSF(s.y) + IMUQ_FABSF(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
     sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
     s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
-#if IMUQ_F32_SOFT
-    p = imuq_quat_mul_f32(a, s); /* (without an FPU the call: code size) */
-#else
     p.w = a.w * s.w - a.x * s.x - a.y * s.y - a.z * s.z;
     p.x = a.w * s.x + a.x * s.w + a.y * s.z - a.z * s.y;
     p.y = a.w * s.y - a.x * s.z + a.y * s.w + a.z * s.x;
     p.z = a.w * s.z + a.x * s.y - a.y * s.x + a.z * s.w;
-#endif
     f->acc = imuq_quat_normalize_f32(p);
 }
+#endif
 
 /* the inclination's second step: the correction from the low-pass's direction */
 PHASE void incl_turn(imuq_ahrs_f32_t *f)
@@ -692,12 +710,20 @@ HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt
             fl = imuq_ahrs_core_initialised(&f->core, fl);
             return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
+#if IMUQ_F32_SOFT
+        phase_strapdown(f, g, dt_us, u); /* before the first usable accelerometer sample: the gyro alone */
+        return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+    }
+    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    phase_strapdown(f, g, dt_us, u);
+#else /* (one strapdown in line) */
     } else if (dt_us == 0) {
         return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     }
     phase_strapdown(f, g, dt_us, u);
     /* before the first usable accelerometer sample: the gyro alone */
     if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+#endif
     phase_accumulate(f, g, a, accel_ok, u);
     s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
@@ -705,7 +731,7 @@ HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt
 
 /* The update, as ahrs_q16.c: the per-sample phases, then at a block's end what is still due of the latched
  * blocks (low sample rates only), the rest step and the latch, else one deferred step. */
-HOT_PHASE uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+HOT uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     fl = phase_sample(f, s, dt_us, fl);
     if (s->end < 0) return fl;
@@ -713,7 +739,7 @@ HOT_PHASE uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, u
         uint32_t bfl = fl | f->core.sub_flags;
         while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
         fl = phase_block_end(f, fl, s->end, bfl);
-    } else if (f->core.incl_pend || f->core.est_stage) { /* a deferred step is due (most updates: none) */
+    } else if (IMUQ_F32_SOFT || f->core.incl_pend || f->core.est_stage) { /* a step is due (most updates: none) */
         fl = phase_step(f, fl);
     }
     return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
