@@ -6,6 +6,14 @@
 #include "f32_internal.h"
 #include <math.h>
 
+/* the deferred steps' short loops unrolled on an FPU (-Os keeps them, and their index arithmetic costs as much
+ * as their bodies); the same operations in the same order */
+#if !IMUQ_F32_SOFT && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define UNROLL _Pragma("GCC unroll 9")
+#else
+#define UNROLL
+#endif
+
 #define SQRT2F 1.41421356f
 #define DEG2RAD 0.0174532925f
 #define K_MAX 0.5f           /* largest inclination low-pass factor (stability of the state-variable filter) */
@@ -26,6 +34,7 @@ static void svf(float *v, float *y, float x, float k)
 }
 static float lp_k(float w, uint32_t t_us) { float k = w * (float)t_us * 1e-6f; return k > K_MAX ? K_MAX : k; }
 
+#if IMUQ_F32_SOFT
 /* R(q) (body -> frame of q), row-major */
 static void rot_f32(imuq_quat_f32_t q, float r[9])
 {
@@ -34,6 +43,16 @@ static void rot_f32(imuq_quat_f32_t q, float r[9])
     r[3] = 2.0f * (x * y + w * z); r[4] = 1.0f - 2.0f * (x * x + z * z); r[5] = 2.0f * (y * z - w * x);
     r[6] = 2.0f * (x * z - w * y); r[7] = 2.0f * (y * z + w * x); r[8] = 1.0f - 2.0f * (x * x + y * y);
 }
+#else
+/* on an FPU row i of R(q) alone (rot_f32's entries, the same operations) */
+static void rot_row(imuq_quat_f32_t q, int i, float r[3])
+{
+    float w = q.w, x = q.x, y = q.y, z = q.z;
+    if (i == 0) { r[0] = 1.0f - 2.0f * (y * y + z * z); r[1] = 2.0f * (x * y - w * z); r[2] = 2.0f * (x * z + w * y); }
+    else if (i == 1) { r[0] = 2.0f * (x * y + w * z); r[1] = 1.0f - 2.0f * (x * x + z * z); r[2] = 2.0f * (y * z - w * x); }
+    else { r[0] = 2.0f * (x * z - w * y); r[1] = 2.0f * (y * z + w * x); r[2] = 1.0f - 2.0f * (x * x + y * y); }
+}
+#endif
 
 static float rinv_of(const float v[3])
 {
@@ -44,13 +63,13 @@ static float rinv_of(const float v[3])
 static void sums_reset_sub(imuq_ahrs_f32_t *f)
 {
     int i;
-    for (i = 0; i < 3; i++) f->ai_sum[i] = f->g_sum[i] = f->a_sum[i] = 0.0f;
+    UNROLL for (i = 0; i < 3; i++) f->ai_sum[i] = f->g_sum[i] = f->a_sum[i] = 0.0f;
 }
 static void sums_reset_est(imuq_ahrs_f32_t *f)
 {
     int i;
-    for (i = 0; i < 9; i++) f->gsum[i] = f->usum[i] = 0.0f;
-    for (i = 0; i < 3; i++) f->phi[i] = 0.0f;
+    UNROLL for (i = 0; i < 9; i++) f->gsum[i] = f->usum[i] = 0.0f;
+    UNROLL for (i = 0; i < 3; i++) f->phi[i] = 0.0f;
 }
 
 void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
@@ -110,9 +129,16 @@ void imuq_ahrs_init_f32(imuq_ahrs_f32_t *f, const imuq_ahrs_settings_t *sp)
 
 /* ---- phases (the same in ahrs_q16.c) ---- */
 
+/* (on an FPU out of line: the sample's values stay in registers on the usual path) */
+#if IMUQ_F32_SOFT
+#define INIT_PHASE static
+#else
+#define INIT_PHASE PHASE
+#endif
+
 /* First usable accelerometer sample: attitude with that "up" (shortest rotation to earth z, heading 0); the
  * low-passes start from this sample. */
-static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a[3])
+INIT_PHASE void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a[3])
 {
     const imuq_quat_f32_t id = {1.0f, 0.0f, 0.0f, 0.0f};
     float n = IMUQ_SQRTF(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), r;
@@ -135,26 +161,59 @@ static void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const float a
     sums_reset_est(f);
 }
 
+/* The per-sample path: in line on an FPU (HOT: one frame, the sample's values in registers), as before without one
+ * (every operation is a call there, and code size counts: HOT_PHASE stays a PHASE, out of line) */
+#if IMUQ_F32_SOFT || !defined(__GNUC__)
+#define HOT static
+#define HOT_PHASE PHASE
+#else
+#define HOT static inline __attribute__((always_inline))
+#define HOT_PHASE HOT
+#endif
+/* the entries on an FPU: every call in them in line but the phases' (PHASE: noinline) and other files' (the
+ * per-sample helpers of ahrs_core.h and f32_internal.h too, which -Os calls once there are two entries) */
+#if IMUQ_F32_SOFT || !defined(__GNUC__)
+#define ENTRY
+#else
+#define ENTRY __attribute__((flatten))
+#endif
+
+/* u clamped to +-U_MAX (a NaN to -U_MAX); on an FPU one comparison when it is in range (the usual case) */
+#if IMUQ_F32_SOFT
+#define clamp_u(v) clampf((v), -U_MAX, U_MAX)
+#else
+HOT float clamp_u(float v) { return IMUQ_FABSF(v) <= U_MAX ? v : clampf(v, -U_MAX, U_MAX); }
+#endif
+
 /* Strapdown (per sample): q_gyr carried by the corrected rate (1 + scale) (gyro - bias) over dt; u = gyro - bias
  * (clamped) for the regressor. */
-static void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
+HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
 {
     imuq_vec3_f32_t w;
     float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
     w.x = (1.0f + f->x[3]) * u0;
     w.y = (1.0f + f->x[4]) * u1;
     w.z = (1.0f + f->x[5]) * u2;
-    u[0] = clampf(u0, -U_MAX, U_MAX);
-    u[1] = clampf(u1, -U_MAX, U_MAX);
-    u[2] = clampf(u2, -U_MAX, U_MAX);
+    u[0] = clamp_u(u0);
+    u[1] = clamp_u(u1);
+    u[2] = clamp_u(u2);
     /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
      * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
+#if IMUQ_F32_SOFT
     if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
     while (dt_us > 0) {
         uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
         imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
         dt_us -= st;
     }
+#else /* one test fewer per sample */
+    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f) || dt_us == 0) return;
+    do {
+        uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
+        imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
+        dt_us -= st;
+    } while (dt_us > 0);
+#endif
 }
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
@@ -186,8 +245,8 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
         f->usum[3 * (i)] += (r0) * u0; f->usum[3 * (i) + 1] += (r1) * u1; f->usum[3 * (i) + 2] += (r2) * u2; \
         if (accel_ok) f->ai_sum[i] += (r0) * a0 + (r1) * a1 + (r2) * a2; \
     } while (0)
-static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
-                             const float u[3])
+HOT void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
+                          const float u[3])
 {
     const float w = f->gyr.q.w, x = f->gyr.q.x, y = f->gyr.q.y, z = f->gyr.q.z; /* R(q_gyr) as rot_f32 */
     const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
@@ -211,7 +270,7 @@ PHASE uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
     int i, still, seed = f->core.rest_seed;
     float dg = 0.0f, da = 0.0f;
     f->core.rest_seed = 0;
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float m = f->g_sum[i] * inv;
         if (seed) f->rg_y[i] = m;
         float d = m - f->rg_y[i];
@@ -221,7 +280,7 @@ PHASE uint32_t phase_rest(imuq_ahrs_f32_t *f, uint32_t fl)
     f->ms_g = seed ? 0.0f : f->ms_g + k * (dg - f->ms_g);
     if (na > 0) {
         float ia = 1.0f / (float)na;
-        for (i = 0; i < 3; i++) {
+        UNROLL for (i = 0; i < 3; i++) {
             float m = f->a_sum[i] * ia;
             if (seed) f->ra_y[i] = m;
             float d = m - f->ra_y[i];
@@ -243,7 +302,7 @@ static void lin_level(imuq_ahrs_f32_t *f, const float ai[3], const float z[3], u
 {
     float d2 = 0.0f, dz = 0.0f, k = (float)t * f->k_l, kn;
     int i;
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float d = clampf(ai[i] - f->lp_y[i], -0.5f, 0.5f);
         d2 += d * d;
         dz += d * z[i];
@@ -274,9 +333,9 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
     int i;
     f->core.incl_pend = 2;
     up_f32(f->acc, z);
-    for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
+    UNROLL for (i = 0; i < 3; i++) ai[i] = f->ai_p[i] * inv;
     lin_level(f, ai, z, t);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         if (avg) { /* start-up: the running mean */
             f->lp_y[i] += (ai[i] - f->lp_y[i]) / (float)avg;
             f->lp_v[i] = f->lp_c[i] = 0.0f;
@@ -288,6 +347,7 @@ PHASE void incl_lowpass(imuq_ahrs_f32_t *f, uint32_t fl)
 }
 
 /* a large turn: q_acc <- q_acc (x) the shortest arc (1 + n.z_I, n x z_I) normalised (c = n x z_I / 2 given) */
+#if IMUQ_F32_SOFT
 static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
 {
     imuq_quat_f32_t s;
@@ -298,6 +358,24 @@ static void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
     s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
     f->acc = imuq_quat_normalize_f32(imuq_quat_mul_f32(f->acc, s));
 }
+#else
+/* on an FPU out of line (rare), the product written out (imuq_quat_mul_f32's operations in its order: the same
+ * result, without the call's frame below the turn's) */
+PHASE void incl_arc(imuq_ahrs_f32_t *f, float dot, const float c[3])
+{
+    imuq_quat_f32_t s, a = f->acc, p;
+    float sn;
+    s.w = 1.0f + dot; s.x = 2.0f * c[0]; s.y = 2.0f * c[1]; s.z = 2.0f * c[2];
+    if (s.w <= 1e-6f && IMUQ_FABSF(s.x) + IMUQ_FABSF(s.y) + IMUQ_FABSF(s.z) <= 1e-6f) { s.w = 0.0f; s.x = 1.0f; } /* opposite */
+    sn = 1.0f / IMUQ_SQRTF(s.w * s.w + s.x * s.x + s.y * s.y + s.z * s.z);
+    s.w *= sn; s.x *= sn; s.y *= sn; s.z *= sn;
+    p.w = a.w * s.w - a.x * s.x - a.y * s.y - a.z * s.z;
+    p.x = a.w * s.x + a.x * s.w + a.y * s.z - a.z * s.y;
+    p.y = a.w * s.y - a.x * s.z + a.y * s.w + a.z * s.x;
+    p.z = a.w * s.z + a.x * s.y - a.y * s.x + a.z * s.w;
+    f->acc = imuq_quat_normalize_f32(p);
+}
+#endif
 
 /* the inclination's second step: the correction from the low-pass's direction */
 PHASE void incl_turn(imuq_ahrs_f32_t *f)
@@ -313,9 +391,9 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
         if (!(n2 > 1.0f / 1024.0f)) return; /* |y| <= 1/32 g: no direction */
         r = 1.0f / IMUQ_SQRTF(n2);
     }
-    for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
+    UNROLL for (i = 0; i < 3; i++) n[i] = f->lp_y[i] * r;
     dot = n[0] * z[0] + n[1] * z[1] + n[2] * z[2];
-    for (i = 0; i < 3; i++) d[i] = n[i] - dot * z[i];
+    UNROLL for (i = 0; i < 3; i++) d[i] = n[i] - dot * z[i];
     c[0] = 0.5f * (d[1] * z[2] - d[2] * z[1]);
     c[1] = 0.5f * (d[2] * z[0] - d[0] * z[2]);
     c[2] = 0.5f * (d[0] * z[1] - d[1] * z[0]);
@@ -327,7 +405,7 @@ PHASE void incl_turn(imuq_ahrs_f32_t *f)
     } else {
         incl_arc(f, dot, c);
     }
-    for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
+    UNROLL for (i = 0; i < 3; i++) phi[i] += 2.0f * c[i];
 }
 
 /* the inclination's two steps (part 0: the low-pass, 1: the turn) */
@@ -340,6 +418,7 @@ static void phase_inclination(imuq_ahrs_f32_t *f, uint32_t fl, int part)
 /* One scalar Kalman measurement z - h.x = e with variance wv, in four steps as ahrs_q16.c: kalman_begin for the
  * bias block, then the scale block (their parts of P h and s = h P h + wv into the step's scratch), kalman_apply
  * for either block. */
+#if IMUQ_F32_SOFT
 PHASE void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
 {
     float s = blk ? f->sc_s : wv;
@@ -365,6 +444,38 @@ PHASE void kalman_apply(imuq_ahrs_f32_t *f, int blk)
     }
     for (i = i0; i < i0 + 3; i++) if (!(f->p[PIDX[i][i]] >= 0.0f)) f->p[PIDX[i][i]] = 0.0f;
 }
+#else
+/* on an FPU written out (the block's packed entries: diagonal 0, 3, 5; off it 1, 2, 4), the same operations in the
+ * same order */
+PHASE void kalman_begin(imuq_ahrs_f32_t *f, const float h[6], float e, float wv, int blk)
+{
+    const float *p = &f->p[6 * blk], *hb = &h[3 * blk];
+    float s = blk ? f->sc_s : wv, h0 = hb[0], h1 = hb[1], h2 = hb[2];
+    float s0 = 0.0f + p[0] * h0 + p[1] * h1 + p[2] * h2;
+    float s1 = 0.0f + p[1] * h0 + p[3] * h1 + p[4] * h2;
+    float s2 = 0.0f + p[2] * h0 + p[4] * h1 + p[5] * h2;
+    float *sc = &f->sc[3 * blk];
+    s += h0 * s0;
+    s += h1 * s1;
+    s += h2 * s2;
+    sc[0] = s0; sc[1] = s1; sc[2] = s2;
+    f->sc_e = e;
+    f->sc_s = s;
+}
+PHASE void kalman_apply(imuq_ahrs_f32_t *f, int blk)
+{
+    const float *ph = &f->sc[3 * blk];
+    float *p = &f->p[6 * blk], *x = &f->x[3 * blk];
+    float s = f->sc_s, e = f->sc_e, ph0 = ph[0], ph1 = ph[1], ph2 = ph[2], k;
+    if (!(s > 0.0f)) return;
+    k = ph0 / s; x[0] += k * e; p[0] -= k * ph0; p[1] -= k * ph1; p[2] -= k * ph2;
+    k = ph1 / s; x[1] += k * e; p[3] -= k * ph1; p[4] -= k * ph2;
+    k = ph2 / s; x[2] += k * e; p[5] -= k * ph2;
+    if (!(p[0] >= 0.0f)) p[0] = 0.0f;
+    if (!(p[3] >= 0.0f)) p[3] = 0.0f;
+    if (!(p[5] >= 0.0f)) p[5] = 0.0f;
+}
+#endif
 
 /* Estimator (per estimator block, in steps over the updates after it): regressor rows H = [R, -R diag(rate)]
  * (rows x, y of R = R_acc R_gyr, body -> earth) as R_acc times the latched block's sums (R_acc moves by the small
@@ -376,6 +487,7 @@ static int est_learns(uint32_t fl) { return !(fl & (IMUQ_AHRS_FLAG_RECOVERING | 
 
 /* regressor row i in two halves, as ahrs_q16.c: part 0 the bias entries (kept in the step's scratch), part 1 the
  * scale entries and the rest of the product with the estimate */
+#if IMUQ_F32_SOFT
 PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
 {
     float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
@@ -399,6 +511,28 @@ PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
     if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
     else svf(&f->h_v[12 + i], &f->h_y[12 + i], f->sc_s + acc, k);
 }
+#else
+/* on an FPU: row i of R_acc alone, the sums by their indices (the same operations in the same order) */
+PHASE void est_regressor(imuq_ahrs_f32_t *f, int i, int part)
+{
+    float t = (float)f->core.pend_est_time * 1e-6f, hn = 1.0f / (float)f->core.pend_est_n;
+    float w = est_slow(f->core.pend_est_fl) ? f->w_rest : f->w_mot;
+    float k = w * t > K_MAX ? K_MAX : w * t, r[3], acc = 0.0f;
+    const float *sum = part ? f->usum_p : f->gsum_p, *xe = &f->x[3 * part];
+    float *hv = &f->h_v[6 * i + 3 * part], *hy = &f->h_y[6 * i + 3 * part];
+    int j;
+    rot_row(f->acc, i, r);
+    UNROLL for (j = 0; j < 3; j++) {
+        float gb = 0.0f + r[0] * sum[j] + r[1] * sum[3 + j] + r[2] * sum[6 + j], hin;
+        if (part == 0) hin = f->sc[j] = gb * hn;
+        else hin = -gb * hn;
+        acc += hin * xe[j];
+        svf(&hv[j], &hy[j], hin, k);
+    }
+    if (part == 0) f->sc_s = acc; /* the bias entries' share of the product */
+    else svf(&f->h_v[12 + i], &f->h_y[12 + i], f->sc_s + acc, k);
+}
+#endif
 
 /* q_acc renormalised, 1/|y| refreshed, the process noise of the block's length added */
 PHASE void est_prepare(imuq_ahrs_f32_t *f)
@@ -407,7 +541,7 @@ PHASE void est_prepare(imuq_ahrs_f32_t *f)
     int i;
     f->acc = imuq_quat_normalize_f32(f->acc);
     f->rinv = rinv_of(f->lp_y);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         float *pb = &f->p[PIDX[i][i]], *ps = &f->p[PIDX[3 + i][3 + i]];
         if (*pb < f->pb0) *pb = *pb + f->vb * t > f->pb0 ? f->pb0 : *pb + f->vb * t;
         if (*ps < f->ps0) *ps = *ps + f->vs * t > f->ps0 ? f->ps0 : *ps + f->vs * t;
@@ -420,15 +554,18 @@ PHASE void est_measure(imuq_ahrs_f32_t *f, int i, int blk)
     float inv = 1e6f / (float)f->core.pend_est_time, h[6], ra[9];
     int j;
     if (f->core.pend_est_fl & IMUQ_AHRS_FLAG_AT_REST) {
-        for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
+        UNROLL for (j = 0; j < 6; j++) h[j] = j == i ? 1.0f : 0.0f;
         kalman_begin(f, h, clampf(f->rg_y[i] - f->x[i], -1024.0f * f->sb0, 1024.0f * f->sb0),
                      f->wr * inv + f->sr2, blk);
     } else {
-        float e;
+        float e, *r = &ra[3 * i];
+#if IMUQ_F32_SOFT
         rot_f32(f->acc, ra);
-        e = -(ra[3 * i] * f->phi_p[0] + ra[3 * i + 1] * f->phi_p[1] + ra[3 * i + 2] * f->phi_p[2]) * inv +
-            f->h_y[12 + i];
-        for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
+#else
+        rot_row(f->acc, i, r);
+#endif
+        e = -(r[0] * f->phi_p[0] + r[1] * f->phi_p[1] + r[2] * f->phi_p[2]) * inv + f->h_y[12 + i];
+        UNROLL for (j = 0; j < 6; j++) e -= f->h_y[6 * i + j] * f->x[j];
         kalman_begin(f, &f->h_y[6 * i], clampf(e, -f->clip, f->clip), f->wm * inv + f->sm2, blk);
     }
 }
@@ -438,7 +575,7 @@ PHASE int est_finish(imuq_ahrs_f32_t *f)
 {
     int i;
     if (est_learns(f->core.pend_est_fl)) {
-        for (i = 0; i < 3; i++) {
+        UNROLL for (i = 0; i < 3; i++) {
             f->x[i] = clampf(f->x[i], -f->bmax, f->bmax);
             f->x[3 + i] = clampf(f->x[3 + i], -f->smax, f->smax);
         }
@@ -459,9 +596,9 @@ PHASE void adapt_tilt(imuq_ahrs_f32_t *f)
     z[0] = 2.0f * (q.x * q.z - q.w * q.y);
     z[1] = 2.0f * (q.y * q.z + q.w * q.x);
     z[2] = 1.0f - 2.0f * (q.x * q.x + q.y * q.y);
-    for (i = 0; i < 3; i++) {
+    UNROLL for (i = 0; i < 3; i++) {
         tr += f->p[PIDX[i][i]];
-        for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
+        UNROLL for (j = 0; j < 3; j++) zpz += z[i] * f->p[PIDX[i][j]] * z[j];
     }
     f->sc_s = 0.5f * (tr - zpz);
 }
@@ -511,10 +648,10 @@ PHASE uint32_t phase_block_end(imuq_ahrs_f32_t *f, uint32_t fl, int end, uint32_
     int i;
     fl = phase_rest(f, fl);
     bfl = (bfl & ~IMUQ_AHRS_FLAG_AT_REST) | (fl & IMUQ_AHRS_FLAG_AT_REST);
-    for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
+    UNROLL for (i = 0; i < 3; i++) f->ai_p[i] = f->ai_sum[i];
     if (end & IMUQ_AHRS_END_EST) {
-        for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
-        for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
+        UNROLL for (i = 0; i < 9; i++) { f->gsum_p[i] = f->gsum[i]; f->usum_p[i] = f->usum[i]; }
+        UNROLL for (i = 0; i < 3; i++) f->phi_p[i] = f->phi[i];
         sums_reset_est(f);
     }
     imuq_ahrs_core_latch(&f->core, end, bfl);
@@ -534,34 +671,59 @@ typedef struct {
 
 /* The per-sample part (its arrays in its own frame, off the deferred steps' stack), as ahrs_q16.c: returns the
  * flags and in s->end the blocks that ended, or -1 when the update is complete (initialisation, dt = 0). */
-PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     const float *g = s->g, *a = s->a;
     float u[3], a2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    int i, accel_ok = s->accel_ok;
+    int accel_ok = s->accel_ok;
+#if IMUQ_F32_SOFT
+    int i;
+#endif
     s->end = -1;
     if (accel_ok && a2 < 1.0f / 256.0f) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
     if (s->sat) fl = imuq_ahrs_core_saturated(&f->core, fl);
     if (!accel_ok) fl |= IMUQ_AHRS_FLAG_ACCEL_REJECTED;
     else {
         if (a2 < 0.81f || a2 > 1.21f) fl |= IMUQ_AHRS_FLAG_ACCEL_MOVING;
+#if IMUQ_F32_SOFT
         for (i = 0; i < 3; i++) f->accel_g[i] = a[i];
+#else
+        f->accel_g[0] = a[0]; f->accel_g[1] = a[1]; f->accel_g[2] = a[2];
+#endif
     }
     if (imuq_ahrs_core_cal_take(&f->core, fl)) {
         if (f->core.cal_n == 1) { f->cal_sum[0] = f->cal_sum[1] = f->cal_sum[2] = 0.0f; f->cal_moved = 0; }
+#if IMUQ_F32_SOFT
         for (i = 0; i < 3; i++) f->cal_sum[i] += g[i];
+#else
+        f->cal_sum[0] += g[0]; f->cal_sum[1] += g[1]; f->cal_sum[2] += g[2];
+#endif
     }
     if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) {
         if (accel_ok) {
+#if IMUQ_F32_SOFT
             phase_initialise(f, g, a);
+#else
+            const float gi[3] = {g[0], g[1], g[2]}, ai[3] = {a[0], a[1], a[2]}; /* copies: s stays in registers */
+            phase_initialise(f, gi, ai);
+#endif
             fl = imuq_ahrs_core_initialised(&f->core, fl);
             return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
         }
+#if IMUQ_F32_SOFT
         phase_strapdown(f, g, dt_us, u); /* before the first usable accelerometer sample: the gyro alone */
         return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
     }
     if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     phase_strapdown(f, g, dt_us, u);
+#else /* (one strapdown in line) */
+    } else if (dt_us == 0) {
+        return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    }
+    phase_strapdown(f, g, dt_us, u);
+    /* before the first usable accelerometer sample: the gyro alone */
+    if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+#endif
     phase_accumulate(f, g, a, accel_ok, u);
     s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
@@ -569,7 +731,7 @@ PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us,
 
 /* The update, as ahrs_q16.c: the per-sample phases, then at a block's end what is still due of the latched
  * blocks (low sample rates only), the rest step and the latch, else one deferred step. */
-static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
+HOT uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_t fl)
 {
     fl = phase_sample(f, s, dt_us, fl);
     if (s->end < 0) return fl;
@@ -577,7 +739,7 @@ static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint
         uint32_t bfl = fl | f->core.sub_flags;
         while (f->core.incl_pend || ((s->end & IMUQ_AHRS_END_EST) && f->core.est_stage)) fl = phase_step(f, fl);
         fl = phase_block_end(f, fl, s->end, bfl);
-    } else {
+    } else if (IMUQ_F32_SOFT || f->core.incl_pend || f->core.est_stage) { /* a step is due (most updates: none) */
         fl = phase_step(f, fl);
     }
     return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
@@ -586,16 +748,27 @@ static uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
  * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 0 when the gyro is not finite (the
  * sample is ignored), else 1 */
-PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, sample_f32_t *s)
+#if IMUQ_F32_SOFT
+#define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
+#define CLIP_G3() do { for (i = 0; i < 3; i++) CLIP_G(i); } while (0)
+#define SI_PHASE PHASE
+#else /* on an FPU in line and written out: the sample in registers */
+#define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
+#define CLIP_G3() do { CLIP_G(0); CLIP_G(1); CLIP_G(2); } while (0)
+#define SI_PHASE HOT
+#endif
+SI_PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, sample_f32_t *s)
 {
     float fs = f->gyro_fs, *g = s->g;
-    int sat = 0, accel_ok, i;
+    int sat = 0, accel_ok;
+#if IMUQ_F32_SOFT
+    int i;
+#else
+    s->sat = s->accel_ok = 0; s->a[0] = s->a[1] = s->a[2] = 0.0f; /* (in line: defined on every path for the compiler) */
+#endif
     if (!isfinite(gyro.x) || !isfinite(gyro.y) || !isfinite(gyro.z)) return 0;
     g[0] = gyro.x; g[1] = gyro.y; g[2] = gyro.z;
-    for (i = 0; i < 3; i++) {
-        if (g[i] >= fs) { g[i] = fs; sat = 1; }
-        if (g[i] <= -fs) { g[i] = -fs; sat = 1; }
-    }
+    CLIP_G3();
     accel_ok = IMUQ_FABSF(accel.x) < 1e6f && IMUQ_FABSF(accel.y) < 1e6f && IMUQ_FABSF(accel.z) < 1e6f;
     s->a[0] = accel_ok ? clampf(accel.x, -16.0f, 16.0f) : 0.0f;
     s->a[1] = accel_ok ? clampf(accel.y, -16.0f, 16.0f) : 0.0f;
@@ -604,8 +777,10 @@ PHASE int si_input(const imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32
     s->accel_ok = accel_ok;
     return 1;
 }
+#undef CLIP_G
+#undef CLIP_G3
 
-uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
+ENTRY uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec3_f32_t accel, uint32_t dt_us)
 {
     sample_f32_t s;
     int ok = si_input(f, gyro, accel, &s);
@@ -618,6 +793,7 @@ uint32_t imuq_ahrs_update_f32(imuq_ahrs_f32_t *f, imuq_vec3_f32_t gyro, imuq_vec
 
 /* counts -> rad/s and g; an axis is at full scale when count + 32766 (as uint16) is above 65532 (+-32767 and
  * -32768) */
+#if IMUQ_F32_SOFT
 static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f32_t *s)
 {
     float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
@@ -628,8 +804,26 @@ static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f3
     s->g[0] = (float)raw->gx * gk; s->g[1] = (float)raw->gy * gk; s->g[2] = (float)raw->gz * gk;
     s->a[0] = (float)raw->ax * lsb; s->a[1] = (float)raw->ay * lsb; s->a[2] = (float)raw->az * lsb;
 }
+#else
+/* on an FPU: the tests without branches, and none when the sum of the squared counts is below 32767^2 (no
+ * count at full scale: the usual case) */
+#define FULL(v) ((uint16_t)((v) + 32766) > 65532u)
+#define SQ(v) ((uint32_t)((int32_t)(v) * (int32_t)(v)))
+HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *rp, sample_f32_t *s)
+{
+    const imuq_raw_t raw = *rp;
+    float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
+    s->sat = SQ(raw.gx) + SQ(raw.gy) + SQ(raw.gz) < 32767u * 32767u ? 0 : FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
+    s->accel_ok = SQ(raw.ax) + SQ(raw.ay) + SQ(raw.az) < 32767u * 32767u ? 1 :
+                  !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
+    s->g[0] = (float)raw.gx * gk; s->g[1] = (float)raw.gy * gk; s->g[2] = (float)raw.gz * gk;
+    s->a[0] = (float)raw.ax * lsb; s->a[1] = (float)raw.ay * lsb; s->a[2] = (float)raw.az * lsb;
+}
+#undef FULL
+#undef SQ
+#endif
 
-uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
+ENTRY uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint32_t dt_us)
 {
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
     sample_f32_t s;
