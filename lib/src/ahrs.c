@@ -163,16 +163,7 @@ void imuq_ahrs_core_est_done(imuq_ahrs_core_t *c) { c->est_time = c->est_n = 0; 
 
 uint32_t imuq_ahrs_core_end(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int saturated)
 {
-    if (fl & IMUQ_AHRS_FLAG_STARTUP) {
-        if (c->startup_left > dt_us) c->startup_left -= dt_us;
-        else { c->startup_left = 0; fl &= ~IMUQ_AHRS_FLAG_STARTUP; }
-    }
-    if ((fl & IMUQ_AHRS_FLAG_RECOVERING) && !saturated) {
-        if (c->recovery_left > dt_us) c->recovery_left -= dt_us;
-        else { c->recovery_left = 0; fl &= ~IMUQ_AHRS_FLAG_RECOVERING; }
-    }
-    c->flags = fl;
-    return fl;
+    return imuq_ahrs_core_end_inline(c, fl, dt_us, saturated);
 }
 
 void imuq_ahrs_core_cal_start(imuq_ahrs_core_t *c)

@@ -104,7 +104,21 @@ void imuq_ahrs_core_latch(imuq_ahrs_core_t *c, int end, uint32_t bfl);
 int imuq_ahrs_core_est_step(imuq_ahrs_core_t *c, int *idx);
 void imuq_ahrs_core_sub_done(imuq_ahrs_core_t *c);
 void imuq_ahrs_core_est_done(imuq_ahrs_core_t *c);
-/* End of an update: counts the start-up and recovery periods down; stores and returns the flags. */
+/* End of an update: counts the start-up and recovery periods down; stores and returns the flags (the body in
+ * line, for a twin's hot path where a call per sample shows; imuq_ahrs_core_end is it out of line). */
+static inline uint32_t imuq_ahrs_core_end_inline(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int saturated)
+{
+    if (fl & IMUQ_AHRS_FLAG_STARTUP) {
+        if (c->startup_left > dt_us) c->startup_left -= dt_us;
+        else { c->startup_left = 0; fl &= ~IMUQ_AHRS_FLAG_STARTUP; }
+    }
+    if ((fl & IMUQ_AHRS_FLAG_RECOVERING) && !saturated) {
+        if (c->recovery_left > dt_us) c->recovery_left -= dt_us;
+        else { c->recovery_left = 0; fl &= ~IMUQ_AHRS_FLAG_RECOVERING; }
+    }
+    c->flags = fl;
+    return fl;
+}
 uint32_t imuq_ahrs_core_end(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int saturated);
 /* Calibration bookkeeping: start (sets CALIBRATING), take one sample (returns 1 if it is to be accumulated),
  * finish (clears CALIBRATING; returns the sample count or IMUQ_AHRS_CAL_NOT_STARTED / _TOO_FEW). */

@@ -742,7 +742,11 @@ HOT uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_
     } else if (IMUQ_F32_SOFT || f->core.incl_pend || f->core.est_stage) { /* a step is due (most updates: none) */
         fl = phase_step(f, fl);
     }
+#if IMUQ_F32_SOFT
     return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+#else
+    return imuq_ahrs_core_end_inline(&f->core, fl, dt_us, s->sat); /* the sample's end, in line on an FPU */
+#endif
 }
 
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
