@@ -4,6 +4,7 @@
  * r = round(2^40 / tau_us) times dt (at most 1). Products are exact (32 x 32 -> 64 bit) and each result is
  * rounded to nearest (ties away from zero) once. */
 #include "imuq/heading_q16.h"
+#include <stddef.h>
 #include "fixed.h"
 #include "q16_internal.h"
 #include "ahrs_core.h"
@@ -13,6 +14,9 @@
 /* mdeg -> rad: x pi / 180000, Q16 and Q29 (exact integer ratios of the rounded constant FX_C(pi / 180000, 40)) */
 #define MDEG_RAD_Q40 INT64_C(19188373) /* round(2^40 pi / 180000) */
 
+#if (defined(__ARM_ARCH_6M__) || defined(__AVR__)) && defined(__GNUC__)
+__attribute__((noinline)) /* init only: the 64-bit division once (flash) */
+#endif
 static uint32_t inv_tau(uint32_t tau_us, unsigned q)
 {
     return tau_us ? (uint32_t)((((uint64_t)1 << q) + tau_us / 2u) / tau_us) : 0u;
@@ -28,10 +32,12 @@ void imuq_heading_init_q16(imuq_heading_q16_t *h, const imuq_heading_settings_t 
     h->r_ref = (uint16_t)inv_tau(s.ref_tau_us, 32);
     /* mdeg/s -> rate25: x pi / 180000 x 2^25 */
     h->turn25 = (int32_t)fx_rshift64((int64_t)s.new_field_rate_mdps * MDEG_RAD_Q40, 15);
+    { /* cs, bv, nd, ref, cand: zero as bytes (one loop, flash), then cs = (1, 0): no offset */
+        unsigned char *z = (unsigned char *)h + offsetof(imuq_heading_q16_t, cs);
+        size_t k;
+        for (k = 0; k < sizeof *h - offsetof(imuq_heading_q16_t, cs); k++) z[k] = 0u;
+    }
     h->cs[0] = ONE30;
-    h->cs[1] = 0;
-    h->bv[0] = h->bv[1] = h->bv[2] = 0;
-    h->nd[0] = h->nd[1] = h->ref[0] = h->ref[1] = h->cand[0] = h->cand[1] = 0;
 }
 
 /* gain dt / tau in Q30, at most 1 (r = 2^q / tau, q = 40 or 32; 0: no low-pass, gain 1); dt <= 1 s */

@@ -43,18 +43,14 @@ imuq_vec3_q16_t imuq_magcal_apply_q16(const imuq_magcal_q16_t *c, imuq_vec3_q16_
 
 imuq_vec3_q16_t imuq_mag_counts_to_ut_q16(const int16_t counts[3], uint32_t num, uint32_t den)
 {
-    int32_t r[3];
+    int32_t r[3] = {0, 0, 0};
     int i;
-    for (i = 0; i < 3; i++) {
-        if (den == 0u) {
-            r[i] = 0;
-        } else {
-            /* |counts| num 2^16 < 2^15 2^32 2^16 = 2^63: exact; rounded to nearest, ties away from zero */
-            const uint64_t m = ((uint64_t)fx_uabs(counts[i]) * num) << 16;
-            const uint64_t q = (m + den / 2u) / den;
-            r[i] = q > (uint64_t)INT32_MAX ? (counts[i] < 0 ? INT32_MIN : INT32_MAX)
-                                           : (counts[i] < 0 ? -(int32_t)q : (int32_t)q);
-        }
+    for (i = 0; i < 3 && den != 0u; i++) {
+        /* |counts| num 2^16 < 2^15 2^32 2^16 = 2^63: exact; rounded to nearest, ties away from zero */
+        const uint64_t m = fx_umul64(fx_uabs(counts[i]), num) << 16;
+        const uint64_t q = (m + den / 2u) / den;
+        r[i] = q > (uint64_t)INT32_MAX ? (counts[i] < 0 ? INT32_MIN : INT32_MAX)
+                                       : (counts[i] < 0 ? -(int32_t)q : (int32_t)q);
     }
     {
         imuq_vec3_q16_t out;

@@ -197,7 +197,7 @@ imuq_q16_t imuq_asin_q16(imuq_q16_t a)
     return (imuq_q16_t)(a < 0 ? -fx_rshift64(r, 14) : fx_rshift64(r, 14));
 }
 
-/* the Hamilton product as a table (one loop, for flash): p[i] = sum over k of sign a[ia] b[ib] */
+/* the Hamilton product as a table (a loop, for flash where speed does not matter): p[i] = sum over k of sign a[ia] b[ib] */
 const signed char imuq_qmul_table[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}, {3, 3, -1}},
                                                      {{0, 1, 1}, {1, 0, 1}, {2, 3, 1}, {3, 2, -1}},
                                                      {{0, 2, 1}, {1, 3, -1}, {2, 0, 1}, {3, 1, 1}},
@@ -205,13 +205,9 @@ const signed char imuq_qmul_table[4][4][3] = {{{0, 0, 1}, {1, 1, -1}, {2, 2, -1}
 
 void imuq_qmul_i32(const int32_t a[4], const int32_t b[4], int32_t p[4])
 {
-    int i, k;
-    for (i = 0; i < 4; i++) {
-        int32_t acc = 0;
-        for (k = 0; k < 4; k++) {
-            const int32_t t = a[imuq_qmul_table[i][k][0]] * b[imuq_qmul_table[i][k][1]];
-            acc += imuq_qmul_table[i][k][2] > 0 ? t : -t;
-        }
-        p[i] = acc;
-    }
+    /* written out: as a loop over imuq_qmul_table it is smaller by a few bytes but ~3x the instructions */
+    p[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    p[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    p[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    p[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
 }
