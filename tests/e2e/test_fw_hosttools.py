@@ -544,8 +544,17 @@ def test_send_every_command(bench: Bench) -> None:
     # what the firmware did, from its own byte stream (binary frames, and the text-mode lines in between)
     dev = bytes(cable.device)
 
+    def frame_end(pos: int) -> int:
+        # a mark is taken whenever the tool returns, often in the middle of a frame the device is sending: the
+        # segment boundary moves to that frame's end (its 0x00 delimiter), so the frame is in one segment, never
+        # cut in two and lost to both
+        if pos == 0 or dev[pos - 1] == 0:
+            return pos
+        i = dev.find(b"\x00", pos)
+        return len(dev) if i < 0 else i + 1
+
     def frames_between(a: str, b: Optional[str]) -> List[P.Message]:
-        return fwcheck.decode(dev[marks[a]:marks[b] if b else len(dev)])[0]
+        return fwcheck.decode(dev[frame_end(marks[a]):frame_end(marks[b]) if b else len(dev)])[0]
 
     def acks(msgs: List[P.Message], ftype: int) -> List[P.Ack]:
         return [m for m in msgs if isinstance(m, P.Ack) and m.cmd_type == ftype]
