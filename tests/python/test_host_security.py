@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import List, Optional, Tuple
 
 import pytest
+from clirun import default_signals
 
 from imuq import protocol as P
 
@@ -258,11 +259,11 @@ def test_sigterm_and_sighup_remove_the_temporary_output(tmp_path: Path) -> None:
                 str(tmp_path / "t.csv"), timeout=300).returncode == 0
     for sig, status in ((signal.SIGTERM, 128 + 15), (signal.SIGHUP, 128 + 1), (signal.SIGINT, 130)):
         out = tmp_path / f"out-{sig.name}.csv"
-        # the child starts with SIGHUP at its default even where the test runs under nohup (an ignored signal
-        # stays ignored by design: imuq.cli keeps it so)
+        # the child starts with the signals at their defaults even where the test runs in the background or
+        # under nohup (an ignored signal stays ignored by design: imuq.cli keeps it so)
         proc = subprocess.Popen([sys.executable, "-m", "imuq.cli", "replay", str(imu), "-o", str(out)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
-                                preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_DFL))
+                                preexec_fn=default_signals)
         end = time.monotonic() + 60
         while not list(tmp_path.glob(f".{out.name}.*.tmp")):  # until the temporary output exists
             assert proc.poll() is None and time.monotonic() < end, "replay ended before the signal"

@@ -18,6 +18,7 @@ from typing import List
 
 import numpy as np
 import pytest
+from clirun import default_signals
 import serial
 
 from devemu import DeviceEmulator
@@ -109,7 +110,8 @@ def test_ctrl_c_ends_the_log_cleanly(tmp_path: Path) -> None:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host"))
     with DeviceEmulator(rate_hz=300) as emu:
         p = subprocess.Popen([sys.executable, "-m", "imuq.cli", "log", emu.path, "-o", str(out)],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                             preexec_fn=default_signals)
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline and (not out.exists() or len(data_rows(out)) < 50):
             time.sleep(0.05)
@@ -132,7 +134,8 @@ def test_jsonl_consumer_and_exact_sequence_gaps() -> None:
     with DeviceEmulator(rate_hz=500, drop_seqs=drops, first_seq=65000, hold_until_host=True) as emu:
         env = dict(os.environ, PYTHONPATH=str(ROOT / "host"))
         p = subprocess.Popen([sys.executable, "-m", "imuq.cli", "stream", emu.path, "--jsonl", "--duration", "60"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                             preexec_fn=default_signals)
         lines: List[str] = []
         timer = threading.Timer(30, p.kill)  # a hung tool fails the test instead of hanging it
         timer.start()
