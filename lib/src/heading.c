@@ -119,10 +119,8 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
             (c->cand_us >= (uint32_t)c->new_cs * 10000u ||
              (!(f & IMUQ_HEADING_FLAG_VALID) && c->cand_us >= (uint32_t)c->new_first_cs * 10000u))) {
             act |= IMUQ_HEADING_DO_TAKE;
-            /* the first field: the heading so far was the gyro's alone (or a fast start towards fields that were
-             * never accepted), so it starts again towards this one */
-            /* the first field, and the heading off it by more than the tolerance: the heading so far was the gyro's
-             * (or a fast start towards a field that was never accepted): the fast start begins again */
+            /* the first field, and the heading off it by half the heading tolerance or more (far): the heading so
+             * far was the gyro's (or half-gain steps towards fields never accepted): the fast start begins again */
             if (far && !(f & IMUQ_HEADING_FLAG_VALID)) c->start_n = 1u;
             f = (f & ~IMUQ_HEADING_FLAG_DISTURBED) | IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_NEW_FIELD;
             c->und_us = (uint32_t)c->und_set_cs * 10000u;
