@@ -57,6 +57,25 @@ void imuq_fx_normalize4(int32_t q[4]);
 /* |x| as uint32 (well defined for INT32_MIN). */
 FX_INLINE uint32_t fx_uabs(int32_t x) { return x < 0 ? 0u - (uint32_t)x : (uint32_t)x; }
 
+/* floor(x / 3), exact for every uint32_t x. Where the core has no divide instruction (ARMv6-M, AVR: -Os calls
+ * __udivsi3, ~150 instructions on the M0) by 32-bit products: 2^16 = 3 * 21845 + 1 gives, for x = 2^16 h + l,
+ * x / 3 = 21845 h + (h + l) / 3 (h + l < 2^17), the same once more on y = h + l, and the last quotient of a value
+ * z <= 2^16 as floor(z * 43691 / 2^17) (43691 = (2^17 + 1) / 3: the error z / (3 2^17) < 1/3; z 43691 < 2^32);
+ * checked for all 2^32 values (tests/c/test_integrate.c). Elsewhere the division. */
+FX_INLINE uint32_t fx_udiv3_mul(uint32_t x)
+{
+    uint32_t h = x >> 16, y = h + (x & 0xFFFFu), h2 = y >> 16;
+    return (h + h2) * UINT32_C(21845) + (((h2 + (y & 0xFFFFu)) * UINT32_C(43691)) >> 17);
+}
+FX_INLINE uint32_t fx_udiv3(uint32_t x)
+{
+#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
+    return fx_udiv3_mul(x);
+#else
+    return x / 3u;
+#endif
+}
+
 /* Exact signed 32x32 -> 64 product, as sign and magnitude: returns |a*b|, sets *neg. */
 FX_INLINE uint64_t fx_smag64(int32_t a, int32_t b, int *neg)
 {

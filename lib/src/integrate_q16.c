@@ -155,7 +155,7 @@ static void step_once(imuq_integrate_q16_t *s, imuq_rate25_t rate, uint32_t dt_u
         int32_t h15[3];
         for (i = 0; i < 3; i++) h15[i] = fx_round32(h[i], 15);
         n2r = h15[0] * h15[0] + h15[1] * h15[1] + h15[2] * h15[2]; /* Q30 */
-        f = (int32_t)((uint32_t)(n2r + 1) / 3u); /* n2r >= 0: the unsigned division, the same quotient */
+        f = (int32_t)fx_udiv3((uint32_t)(n2r + 1)); /* n2r >= 0: the unsigned quotient, the same */
         for (i = 0; i < 3; i++) t[i] = h[i] + fx_round32(fx_round32(h[i], 8) * fx_round32(f, 1), 21);
     } else {
         for (i = 0; i < 3; i++) t[i] = h[i];

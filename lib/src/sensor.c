@@ -36,18 +36,33 @@ int32_t imuq_gyro_scale(imuq_gyro_range_t range)
     return scale[gyro_index(range)];
 }
 
+/* round(counts scale / 2^15), ties away from zero (fx_mulr), for a scale in [0, 2^31). Where there is no 32x32 ->
+ * 64 multiply (ARMv6-M, AVR) from two 32-bit products: with u = |counts| <= 2^15 and scale = 2^16 sh + sl,
+ * u scale / 2^15 = 2 u sh + u sl / 2^15, so the rounded magnitude is 2 u sh + floor((u sl + 2^14) / 2^15)
+ * (u sh < 2^30, u sl + 2^14 < 2^31: no overflow; the sum < 2^31 as u scale < 2^46); elsewhere fx_mulr. */
+static int32_t counts_mulr15(int16_t counts, int32_t scale)
+{
+#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
+    uint32_t u = fx_uabs(counts), sh = (uint32_t)scale >> 16, sl = (uint32_t)scale & 0xFFFFu;
+    uint32_t m = 2u * u * sh + ((u * sl + (UINT32_C(1) << 14)) >> 15);
+    return counts < 0 ? -(int32_t)m : (int32_t)m;
+#else
+    return fx_mulr(counts, scale, 15);
+#endif
+}
+
 int32_t imuq_gyro_to_rate25(int16_t counts, imuq_gyro_range_t range)
 {
-    return fx_mulr(counts, imuq_gyro_scale(range), 15);
+    return counts_mulr15(counts, imuq_gyro_scale(range));
 }
 
 imuq_rate25_t imuq_gyro_raw_to_rate25(imuq_raw_t raw, imuq_gyro_range_t range)
 {
     imuq_rate25_t r;
     int32_t s = imuq_gyro_scale(range);
-    r.x = fx_mulr(raw.gx, s, 15);
-    r.y = fx_mulr(raw.gy, s, 15);
-    r.z = fx_mulr(raw.gz, s, 15);
+    r.x = counts_mulr15(raw.gx, s);
+    r.y = counts_mulr15(raw.gy, s);
+    r.z = counts_mulr15(raw.gz, s);
     return r;
 }
 

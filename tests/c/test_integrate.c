@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include "imuq/imuq.h"
+#include "../../lib/src/fixed.h" /* fx_udiv3_mul: the integrator's division by 3 on cores without a divider */
 
 static double angle_q30(const int32_t q[4], double w, double x, double y, double z)
 {
@@ -19,6 +20,18 @@ static double angle_q30(const int32_t q[4], double w, double x, double y, double
     d /= n;
     if (d > 1.0) d = 1.0;
     return 2.0 * acos(d) * 180.0 / 3.14159265358979323846;
+}
+
+/* the integrator's quotient by 3 without a divide instruction (fixed.h fx_udiv3_mul, used on ARMv6-M and AVR)
+ * equals the division for every uint32_t */
+static void test_udiv3_exact(void **st)
+{
+    uint32_t x = 0;
+    (void)st;
+    do {
+        if (fx_udiv3_mul(x) != x / 3u) fail_msg("fx_udiv3_mul(%lu) = %lu", (unsigned long)x, (unsigned long)fx_udiv3_mul(x));
+        x++;
+    } while (x != 0);
 }
 
 static void test_slow_rotation_not_lost(void **st)
@@ -100,6 +113,7 @@ static void test_f32_bad_rate_ignored(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_udiv3_exact),
         cmocka_unit_test(test_slow_rotation_not_lost),
         cmocka_unit_test(test_dt_zero_and_long_steps),
         cmocka_unit_test(test_init_normalises),
