@@ -187,10 +187,11 @@ HOT float clamp_u(float v) { return IMUQ_FABSF(v) <= U_MAX ? v : clampf(v, -U_MA
 
 /* Strapdown (per sample): q_gyr carried by the corrected rate (1 + scale) (gyro - bias) over dt; u = gyro - bias
  * (clamped) for the regressor. */
+#if IMUQ_F32_SOFT
 HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3])
 {
     imuq_vec3_f32_t w;
-    float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
+    float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2];
     w.x = (1.0f + f->x[3]) * u0;
     w.y = (1.0f + f->x[4]) * u1;
     w.z = (1.0f + f->x[5]) * u2;
@@ -199,22 +200,44 @@ HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt
     u[2] = clamp_u(u2);
     /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line: a rate that is not finite (x - x not 0) or dt = 0 is
      * not integrated; dt_us <= dt_max_us <= IMUQ_INTEGRATE_F32_MAX_DT_US; the same steps */
-#if IMUQ_F32_SOFT
     if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f)) return;
     while (dt_us > 0) {
         uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
         imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
         dt_us -= st;
     }
-#else /* one test fewer per sample */
-    if (!((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f) || dt_us == 0) return;
-    do {
-        uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
-        imuq_integrate_once_f32(&f->gyr, w.x, w.y, w.z, st);
-        dt_us -= st;
-    } while (dt_us > 0);
-#endif
 }
+#else
+/* on an FPU (dt_us > 0) the same, q_gyr (and its compensation) in a local copy that stays in registers: the sums take q_gyr
+ * from *q without loading it again; u clamped with one test when |u0| + |u1| + |u2| <= U_MAX (the usual case:
+ * the rounded sum is at least each term, so each is in range and finite) */
+HOT void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3], imuq_quat_f32_t *q)
+{
+    imuq_vec3_f32_t w;
+    imuq_integrate_f32_t gs = f->gyr;
+    float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
+    w.x = (1.0f + f->x[3]) * u0;
+    w.y = (1.0f + f->x[4]) * u1;
+    w.z = (1.0f + f->x[5]) * u2;
+    if (IMUQ_FABSF(u0) + IMUQ_FABSF(u1) + IMUQ_FABSF(u2) <= U_MAX) {
+        u[0] = u0; u[1] = u1; u[2] = u2;
+    } else {
+        u[0] = clamp_u(u0);
+        u[1] = clamp_u(u1);
+        u[2] = clamp_u(u2);
+    }
+    /* imuq_integrate_step_f32(&f->gyr, w, dt_us) in line, as above (dt_us > 0 here: one test fewer per sample) */
+    if ((w.x - w.x) + (w.y - w.y) + (w.z - w.z) == 0.0f) {
+        do {
+            uint32_t st = dt_us > IMUQ_INTEGRATE_F32_MAX_STEP_US ? IMUQ_INTEGRATE_F32_MAX_STEP_US : dt_us;
+            imuq_integrate_once_f32(&gs, w.x, w.y, w.z, st);
+            dt_us -= st;
+        } while (dt_us > 0);
+        f->gyr = gs;
+    }
+    *q = gs.q;
+}
+#endif
 
 /* Sums (per sample): the accelerometer in the quasi-inertial frame, gyro and accelerometer and their squared
  * deviation from the rest low-passes (inclination block); R_gyr and R_gyr diag(u) (estimator block). */
@@ -246,9 +269,9 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
         if (accel_ok) f->ai_sum[i] += (r0) * a0 + (r1) * a1 + (r2) * a2; \
     } while (0)
 HOT void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
-                          const float u[3])
+                          const float u[3], imuq_quat_f32_t q)
 {
-    const float w = f->gyr.q.w, x = f->gyr.q.x, y = f->gyr.q.y, z = f->gyr.q.z; /* R(q_gyr) as rot_f32 */
+    const float w = q.w, x = q.x, y = q.y, z = q.z; /* R(q_gyr) as rot_f32 */
     const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
     f->g_sum[0] += g[0]; f->g_sum[1] += g[1]; f->g_sum[2] += g[2];
     if (accel_ok) { f->a_sum[0] += a0; f->a_sum[1] += a1; f->a_sum[2] += a2; }
@@ -678,6 +701,8 @@ HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt
     int accel_ok = s->accel_ok;
 #if IMUQ_F32_SOFT
     int i;
+#else
+    imuq_quat_f32_t q;
 #endif
     s->end = -1;
     if (accel_ok && a2 < 1.0f / 256.0f) { accel_ok = 0; fl |= IMUQ_AHRS_FLAG_ACCEL_ZERO; } /* |a| < 1/16 g */
@@ -716,15 +741,16 @@ HOT_PHASE uint32_t phase_sample(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt
     }
     if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
     phase_strapdown(f, g, dt_us, u);
-#else /* (one strapdown in line) */
-    } else if (dt_us == 0) {
-        return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    phase_accumulate(f, g, a, accel_ok, u);
+#else /* (one strapdown in line; q_gyr from it to the sums in registers) */
     }
-    phase_strapdown(f, g, dt_us, u);
+    /* dt = 0 (before the first usable accelerometer sample too: the strapdown would not integrate) */
+    if (dt_us == 0) return imuq_ahrs_core_end(&f->core, fl, 0, s->sat);
+    phase_strapdown(f, g, dt_us, u, &q);
     /* before the first usable accelerometer sample: the gyro alone */
     if (!(fl & IMUQ_AHRS_FLAG_INITIALISED)) return imuq_ahrs_core_end(&f->core, fl, dt_us, s->sat);
+    phase_accumulate(f, g, a, accel_ok, u, q);
 #endif
-    phase_accumulate(f, g, a, accel_ok, u);
     s->end = imuq_ahrs_core_tick(&f->core, fl, dt_us, accel_ok);
     return fl;
 }
@@ -809,17 +835,21 @@ static void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *raw, sample_f3
     s->a[0] = (float)raw->ax * lsb; s->a[1] = (float)raw->ay * lsb; s->a[2] = (float)raw->az * lsb;
 }
 #else
-/* on an FPU: the tests without branches, and none when the sum of the squared counts is below 32767^2 (no
- * count at full scale: the usual case) */
+/* on an FPU: the tests without branches, and none when the sums of the squared counts are below 32767^2 (no
+ * count at full scale: the usual case; one test for the two, their bitwise or being at least either) */
 #define FULL(v) ((uint16_t)((v) + 32766) > 65532u)
 #define SQ(v) ((uint32_t)((int32_t)(v) * (int32_t)(v)))
-HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t *rp, sample_f32_t *s)
+HOT void raw_input(const imuq_ahrs_f32_t *f, const imuq_raw_t raw, sample_f32_t *s)
 {
-    const imuq_raw_t raw = *rp;
     float gk = f->gyro_k, lsb = f->accel_k; /* as imuq_gyro_to_rads_f32; 1 / LSB per g */
-    s->sat = SQ(raw.gx) + SQ(raw.gy) + SQ(raw.gz) < 32767u * 32767u ? 0 : FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
-    s->accel_ok = SQ(raw.ax) + SQ(raw.ay) + SQ(raw.az) < 32767u * 32767u ? 1 :
-                  !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
+    uint32_t sg = SQ(raw.gx) + SQ(raw.gy) + SQ(raw.gz), sa = SQ(raw.ax) + SQ(raw.ay) + SQ(raw.az);
+    if ((sg | sa) < 32767u * 32767u) {
+        s->sat = 0;
+        s->accel_ok = 1;
+    } else {
+        s->sat = sg < 32767u * 32767u ? 0 : FULL(raw.gx) | FULL(raw.gy) | FULL(raw.gz);
+        s->accel_ok = sa < 32767u * 32767u ? 1 : !(FULL(raw.ax) | FULL(raw.ay) | FULL(raw.az));
+    }
     s->g[0] = (float)raw.gx * gk; s->g[1] = (float)raw.gy * gk; s->g[2] = (float)raw.gz * gk;
     s->a[0] = (float)raw.ax * lsb; s->a[1] = (float)raw.ay * lsb; s->a[2] = (float)raw.az * lsb;
 }
@@ -832,7 +862,11 @@ ENTRY uint32_t imuq_ahrs_update_raw_f32(imuq_ahrs_f32_t *f, imuq_raw_t raw, uint
     uint32_t fl = imuq_ahrs_core_begin(&f->core, &dt_us);
     sample_f32_t s;
     if ((fl & IMUQ_AHRS_FLAG_DT_ZERO) && (fl & IMUQ_AHRS_FLAG_INITIALISED)) return f->core.flags = fl;
+#if IMUQ_F32_SOFT
     raw_input(f, &raw, &s);
+#else
+    raw_input(f, raw, &s);
+#endif
     return update(f, &s, dt_us, fl);
 }
 
