@@ -261,23 +261,27 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
     }
 }
 #else
-/* one row i of R_gyr (r0 r1 r2) into the sums; written out, row by row (-Os keeps loops, and their index
- * arithmetic costs as much as the sums) */
+/* one row i of R_gyr (r0 r1 r2) into the sums, and its product with a into ai_i (summed at the end, in one test
+ * of accel_ok); written out, row by row (-Os keeps loops, and their index arithmetic costs as much as the sums) */
 #define ACC_ROW(i, r0, r1, r2) do { \
         f->gsum[3 * (i)] += (r0); f->gsum[3 * (i) + 1] += (r1); f->gsum[3 * (i) + 2] += (r2); \
         f->usum[3 * (i)] += (r0) * u0; f->usum[3 * (i) + 1] += (r1) * u1; f->usum[3 * (i) + 2] += (r2) * u2; \
-        if (accel_ok) f->ai_sum[i] += (r0) * a0 + (r1) * a1 + (r2) * a2; \
+        ai##i = (r0) * a0 + (r1) * a1 + (r2) * a2; \
     } while (0)
 HOT void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
                           const float u[3], imuq_quat_f32_t q)
 {
     const float w = q.w, x = q.x, y = q.y, z = q.z; /* R(q_gyr) as rot_f32 */
     const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
+    float ai0, ai1, ai2;
     f->g_sum[0] += g[0]; f->g_sum[1] += g[1]; f->g_sum[2] += g[2];
-    if (accel_ok) { f->a_sum[0] += a0; f->a_sum[1] += a1; f->a_sum[2] += a2; }
     ACC_ROW(0, 1.0f - 2.0f * (y * y + z * z), 2.0f * (x * y - w * z), 2.0f * (x * z + w * y));
     ACC_ROW(1, 2.0f * (x * y + w * z), 1.0f - 2.0f * (x * x + z * z), 2.0f * (y * z - w * x));
     ACC_ROW(2, 2.0f * (x * z - w * y), 2.0f * (y * z + w * x), 1.0f - 2.0f * (x * x + y * y));
+    if (accel_ok) {
+        f->a_sum[0] += a0; f->a_sum[1] += a1; f->a_sum[2] += a2;
+        f->ai_sum[0] += ai0; f->ai_sum[1] += ai1; f->ai_sum[2] += ai2;
+    }
 }
 #undef ACC_ROW
 #endif
