@@ -5,6 +5,7 @@
 #include "fixed.h"
 #include "f32_internal.h"
 #include <math.h>
+#include <stddef.h>
 
 /* the deferred steps' short loops unrolled on an FPU (-Os keeps them, and their index arithmetic costs as much
  * as their bodies); the same operations in the same order */
@@ -185,6 +186,116 @@ INIT_PHASE void phase_initialise(imuq_ahrs_f32_t *f, const float g[3], const flo
 HOT float clamp_u(float v) { return IMUQ_FABSF(v) <= U_MAX ? v : clampf(v, -U_MAX, U_MAX); }
 #endif
 
+/* The per-sample state in runs of consecutive floats: ldmN loads N of them, p[0..N-1], into v[0..N-1], stmN stores
+ * them. On an FPU with GCC (hard float) through consecutive registers, one VLDM (VSTM) instead of a VLDR (VSTR)
+ * each, which -Os keeps apart (ldm6 through s0-s5, ldm8 / stm8 s16-s23, ldm9 / stm9 s0-s8; bound at the
+ * instruction only, the compiler moves the values where it needs them); elsewhere plain copies. Only the moves
+ * change, not one operation: the same results. */
+#if !IMUQ_F32_SOFT && defined(__GNUC__) && !defined(__clang__) && defined(__ARM_FP) && !defined(__SOFTFP__)
+#define VFP_INLINE static inline __attribute__((always_inline))
+VFP_INLINE void ldm6(const float *p, float *v)
+{
+    register float r0 __asm__("s0"), r1 __asm__("s1"), r2 __asm__("s2"), r3 __asm__("s3"), r4 __asm__("s4"),
+        r5 __asm__("s5");
+    __asm__("vldmia %6, {s0-s5}"
+            : "=t"(r0), "=t"(r1), "=t"(r2), "=t"(r3), "=t"(r4), "=t"(r5)
+            : "r"(p), "m"(*(const float(*)[6])p));
+    v[0] = r0; v[1] = r1; v[2] = r2; v[3] = r3; v[4] = r4; v[5] = r5;
+}
+VFP_INLINE void ldm8(const float *p, float *v)
+{
+    register float r0 __asm__("s16"), r1 __asm__("s17"), r2 __asm__("s18"), r3 __asm__("s19"), r4 __asm__("s20"),
+        r5 __asm__("s21"), r6 __asm__("s22"), r7 __asm__("s23");
+    __asm__("vldmia %8, {s16-s23}"
+            : "=t"(r0), "=t"(r1), "=t"(r2), "=t"(r3), "=t"(r4), "=t"(r5), "=t"(r6), "=t"(r7)
+            : "r"(p), "m"(*(const float(*)[8])p));
+    v[0] = r0; v[1] = r1; v[2] = r2; v[3] = r3; v[4] = r4; v[5] = r5; v[6] = r6; v[7] = r7;
+}
+VFP_INLINE void stm8(float *p, const float *v)
+{
+    register float r0 __asm__("s16") = v[0], r1 __asm__("s17") = v[1], r2 __asm__("s18") = v[2],
+        r3 __asm__("s19") = v[3], r4 __asm__("s20") = v[4], r5 __asm__("s21") = v[5], r6 __asm__("s22") = v[6],
+        r7 __asm__("s23") = v[7];
+    __asm__ __volatile__("vstmia %9, {s16-s23}"
+                         : "=m"(*(float(*)[8])p)
+                         : "t"(r0), "t"(r1), "t"(r2), "t"(r3), "t"(r4), "t"(r5), "t"(r6), "t"(r7), "r"(p));
+}
+VFP_INLINE void ldm9(const float *p, float *v)
+{
+    register float r0 __asm__("s0"), r1 __asm__("s1"), r2 __asm__("s2"), r3 __asm__("s3"), r4 __asm__("s4"),
+        r5 __asm__("s5"), r6 __asm__("s6"), r7 __asm__("s7"), r8 __asm__("s8");
+    __asm__("vldmia %9, {s0-s8}"
+            : "=t"(r0), "=t"(r1), "=t"(r2), "=t"(r3), "=t"(r4), "=t"(r5), "=t"(r6), "=t"(r7), "=t"(r8)
+            : "r"(p), "m"(*(const float(*)[9])p));
+    v[0] = r0; v[1] = r1; v[2] = r2; v[3] = r3; v[4] = r4; v[5] = r5; v[6] = r6; v[7] = r7; v[8] = r8;
+}
+VFP_INLINE void stm9(float *p, const float *v)
+{
+    register float r0 __asm__("s0") = v[0], r1 __asm__("s1") = v[1], r2 __asm__("s2") = v[2],
+        r3 __asm__("s3") = v[3], r4 __asm__("s4") = v[4], r5 __asm__("s5") = v[5], r6 __asm__("s6") = v[6],
+        r7 __asm__("s7") = v[7], r8 __asm__("s8") = v[8];
+    __asm__ __volatile__("vstmia %10, {s0-s8}"
+                         : "=m"(*(float(*)[9])p)
+                         : "t"(r0), "t"(r1), "t"(r2), "t"(r3), "t"(r4), "t"(r5), "t"(r6), "t"(r7), "t"(r8), "r"(p));
+}
+#undef VFP_INLINE
+#define VFP_LDM 1
+/* the runs they move: q_gyr and its compensation; the inclination block's ai_sum, g_sum, a_sum */
+typedef char imuq_ahrs_f32_runs_check[offsetof(imuq_integrate_f32_t, c) == 4 * sizeof(float) &&
+                                      offsetof(imuq_ahrs_f32_t, g_sum) - offsetof(imuq_ahrs_f32_t, ai_sum) ==
+                                          3 * sizeof(float) &&
+                                      offsetof(imuq_ahrs_f32_t, a_sum) - offsetof(imuq_ahrs_f32_t, ai_sum) ==
+                                          6 * sizeof(float) ? 1 : -1];
+#else /* (p an array of 6 or 9) */
+#define VFP_LDM 0
+static inline void ldm_n(const float *p, float *v, int n) { int i; for (i = 0; i < n; i++) v[i] = p[i]; }
+#define ldm6(p, v) ldm_n((p), (v), 6)
+#define ldm9(p, v) ldm_n((p), (v), 9)
+#define stm9(p, v) ldm_n((v), (p), 9)
+#endif
+/* the strapdown's q_gyr and compensation: *to = *from */
+static inline void gyr_get(const imuq_integrate_f32_t *from, imuq_integrate_f32_t *to)
+{
+#if VFP_LDM
+    float v[8];
+    ldm8(&from->q.w, v);
+    to->q.w = v[0]; to->q.x = v[1]; to->q.y = v[2]; to->q.z = v[3];
+    to->c[0] = v[4]; to->c[1] = v[5]; to->c[2] = v[6]; to->c[3] = v[7];
+#else
+    *to = *from;
+#endif
+}
+static inline void gyr_put(imuq_integrate_f32_t *to, const imuq_integrate_f32_t *from)
+{
+#if VFP_LDM
+    float v[8];
+    v[0] = from->q.w; v[1] = from->q.x; v[2] = from->q.y; v[3] = from->q.z;
+    v[4] = from->c[0]; v[5] = from->c[1]; v[6] = from->c[2]; v[7] = from->c[3];
+    stm8(&to->q.w, v);
+#else
+    *to = *from;
+#endif
+}
+/* the inclination block's sums: v = ai_sum, g_sum, a_sum, and back */
+static inline void isum_get(const imuq_ahrs_f32_t *f, float v[9])
+{
+#if VFP_LDM
+    ldm9(f->ai_sum, v);
+#else
+    int i;
+    for (i = 0; i < 3; i++) { v[i] = f->ai_sum[i]; v[3 + i] = f->g_sum[i]; v[6 + i] = f->a_sum[i]; }
+#endif
+}
+static inline void isum_put(imuq_ahrs_f32_t *f, const float v[9])
+{
+#if VFP_LDM
+    stm9(f->ai_sum, v);
+#else
+    int i;
+    for (i = 0; i < 3; i++) { f->ai_sum[i] = v[i]; f->g_sum[i] = v[3 + i]; f->a_sum[i] = v[6 + i]; }
+#endif
+}
+
 /* Strapdown (per sample): q_gyr carried by the corrected rate (1 + scale) (gyro - bias) over dt; u = gyro - bias
  * (clamped) for the regressor. */
 #if IMUQ_F32_SOFT
@@ -208,17 +319,21 @@ HOT_PHASE void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt
     }
 }
 #else
-/* on an FPU (dt_us > 0) the same, q_gyr (and its compensation) in a local copy that stays in registers: the sums take q_gyr
- * from *q without loading it again; u clamped with one test when |u0| + |u1| + |u2| <= U_MAX (the usual case:
- * the rounded sum is at least each term, so each is in range and finite) */
+/* on an FPU (dt_us > 0) the same, q_gyr (and its compensation) in a local copy that stays in registers (ldm6,
+ * gyr_get / gyr_put: runs of the state at once): the sums take q_gyr from *q without loading it again; u clamped
+ * with one test when |u0| + |u1| + |u2| <= U_MAX (the usual case: the rounded sum is at least each term, so each
+ * is in range and finite) */
 HOT void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, float u[3], imuq_quat_f32_t *q)
 {
     imuq_vec3_f32_t w;
-    imuq_integrate_f32_t gs = f->gyr;
-    float u0 = g[0] - f->x[0], u1 = g[1] - f->x[1], u2 = g[2] - f->x[2]; /* written out: -Os keeps loops */
-    w.x = (1.0f + f->x[3]) * u0;
-    w.y = (1.0f + f->x[4]) * u1;
-    w.z = (1.0f + f->x[5]) * u2;
+    imuq_integrate_f32_t gs;
+    float x[6], u0, u1, u2;
+    ldm6(f->x, x);
+    u0 = g[0] - x[0]; u1 = g[1] - x[1]; u2 = g[2] - x[2]; /* written out: -Os keeps loops */
+    w.x = (1.0f + x[3]) * u0;
+    w.y = (1.0f + x[4]) * u1;
+    w.z = (1.0f + x[5]) * u2;
+    gyr_get(&f->gyr, &gs);
     if (IMUQ_FABSF(u0) + IMUQ_FABSF(u1) + IMUQ_FABSF(u2) <= U_MAX) {
         u[0] = u0; u[1] = u1; u[2] = u2;
     } else {
@@ -233,7 +348,7 @@ HOT void phase_strapdown(imuq_ahrs_f32_t *f, const float g[3], uint32_t dt_us, f
             imuq_integrate_once_f32(&gs, w.x, w.y, w.z, st);
             dt_us -= st;
         } while (dt_us > 0);
-        f->gyr = gs;
+        gyr_put(&f->gyr, &gs);
     }
     *q = gs.q;
 }
@@ -261,29 +376,33 @@ static void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a
     }
 }
 #else
-/* one row i of R_gyr (r0 r1 r2) into the sums, and its product with a into ai_i (summed at the end, in one test
- * of accel_ok); written out, row by row (-Os keeps loops, and their index arithmetic costs as much as the sums) */
-#define ACC_ROW(i, r0, r1, r2) do { \
-        f->gsum[3 * (i)] += (r0); f->gsum[3 * (i) + 1] += (r1); f->gsum[3 * (i) + 2] += (r2); \
-        f->usum[3 * (i)] += (r0) * u0; f->usum[3 * (i) + 1] += (r1) * u1; f->usum[3 * (i) + 2] += (r2) * u2; \
-        ai##i = (r0) * a0 + (r1) * a1 + (r2) * a2; \
-    } while (0)
+/* R_gyr (rot_f32's entries) into the sums, each run of them loaded and stored at once (ldm9 / stm9): gsum, usum,
+ * then ai_sum, g_sum, a_sum (stored unchanged without a usable accelerometer); each sum takes the same
+ * operations in the same order. The loops unrolled (UNROLL): the arrays stay in registers. */
 HOT void phase_accumulate(imuq_ahrs_f32_t *f, const float g[3], const float a[3], int accel_ok,
                           const float u[3], imuq_quat_f32_t q)
 {
     const float w = q.w, x = q.x, y = q.y, z = q.z; /* R(q_gyr) as rot_f32 */
     const float a0 = a[0], a1 = a[1], a2 = a[2], u0 = u[0], u1 = u[1], u2 = u[2];
-    float ai0, ai1, ai2;
-    f->g_sum[0] += g[0]; f->g_sum[1] += g[1]; f->g_sum[2] += g[2];
-    ACC_ROW(0, 1.0f - 2.0f * (y * y + z * z), 2.0f * (x * y - w * z), 2.0f * (x * z + w * y));
-    ACC_ROW(1, 2.0f * (x * y + w * z), 1.0f - 2.0f * (x * x + z * z), 2.0f * (y * z - w * x));
-    ACC_ROW(2, 2.0f * (x * z - w * y), 2.0f * (y * z + w * x), 1.0f - 2.0f * (x * x + y * y));
+    float r[9], t[9];
+    int i;
+    r[0] = 1.0f - 2.0f * (y * y + z * z); r[1] = 2.0f * (x * y - w * z); r[2] = 2.0f * (x * z + w * y);
+    r[3] = 2.0f * (x * y + w * z); r[4] = 1.0f - 2.0f * (x * x + z * z); r[5] = 2.0f * (y * z - w * x);
+    r[6] = 2.0f * (x * z - w * y); r[7] = 2.0f * (y * z + w * x); r[8] = 1.0f - 2.0f * (x * x + y * y);
+    ldm9(f->gsum, t);
+    UNROLL for (i = 0; i < 9; i++) t[i] += r[i];
+    stm9(f->gsum, t);
+    ldm9(f->usum, t);
+    UNROLL for (i = 0; i < 9; i += 3) { t[i] += r[i] * u0; t[i + 1] += r[i + 1] * u1; t[i + 2] += r[i + 2] * u2; }
+    stm9(f->usum, t);
+    isum_get(f, t); /* ai_sum, g_sum, a_sum */
+    t[3] += g[0]; t[4] += g[1]; t[5] += g[2];
     if (accel_ok) {
-        f->a_sum[0] += a0; f->a_sum[1] += a1; f->a_sum[2] += a2;
-        f->ai_sum[0] += ai0; f->ai_sum[1] += ai1; f->ai_sum[2] += ai2;
+        t[6] += a0; t[7] += a1; t[8] += a2;
+        UNROLL for (i = 0; i < 3; i++) t[i] += r[3 * i] * a0 + r[3 * i + 1] * a1 + r[3 * i + 2] * a2;
     }
+    isum_put(f, t);
 }
-#undef ACC_ROW
 #endif
 
 /* Rest (per inclination block): the low-passes follow the block's means (first order, rest_filter_us), the
