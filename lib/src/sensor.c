@@ -40,16 +40,16 @@ int32_t imuq_gyro_scale(imuq_gyro_range_t range)
  * 64 multiply (ARMv6-M, AVR) from two 32-bit products: with u = |counts| <= 2^15 and scale = 2^16 sh + sl,
  * u scale / 2^15 = 2 u sh + u sl / 2^15, so the rounded magnitude is 2 u sh + floor((u sl + 2^14) / 2^15)
  * (u sh < 2^30, u sl + 2^14 < 2^31: no overflow; the sum < 2^31 as u scale < 2^46); elsewhere fx_mulr. */
+#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
 static int32_t counts_mulr15(int16_t counts, int32_t scale)
 {
-#if defined(__ARM_ARCH_6M__) || defined(__AVR__)
     uint32_t u = fx_uabs(counts), sh = (uint32_t)scale >> 16, sl = (uint32_t)scale & 0xFFFFu;
     uint32_t m = 2u * u * sh + ((u * sl + (UINT32_C(1) << 14)) >> 15);
     return counts < 0 ? -(int32_t)m : (int32_t)m;
-#else
-    return fx_mulr(counts, scale, 15);
-#endif
 }
+#else
+FX_INLINE int32_t counts_mulr15(int16_t counts, int32_t scale) { return fx_mulr(counts, scale, 15); }
+#endif
 
 int32_t imuq_gyro_to_rate25(int16_t counts, imuq_gyro_range_t range)
 {
