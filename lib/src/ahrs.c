@@ -112,7 +112,7 @@ uint32_t imuq_ahrs_core_lin_n(imuq_ahrs_core_t *c)
 
 uint32_t imuq_ahrs_core_rest(imuq_ahrs_core_t *c, uint32_t fl, int still, uint32_t block_us)
 {
-    c->rest_time = still && c->rest_time_us != 0 ? fx_add_upto(c->rest_time, block_us, UINT32_MAX) : 0u;
+    c->rest_time = still && c->rest_time_us != 0 ? fx_add_sat32(c->rest_time, block_us) : 0u;
     fl &= ~IMUQ_AHRS_FLAG_AT_REST;
     if (c->rest_time != 0 && c->rest_time >= c->rest_time_us) fl |= IMUQ_AHRS_FLAG_AT_REST;
     return fl;

@@ -63,24 +63,17 @@ uint32_t imuq_ahrs_core_saturated(imuq_ahrs_core_t *c, uint32_t fl);
 #define IMUQ_AHRS_EST_MAX_SAMPLES 2048u
 #define IMUQ_AHRS_END_SUB 1
 #define IMUQ_AHRS_END_EST 2
-/* a + b, at most UINT32_MAX: fx_add_upto(a, b, UINT32_MAX) (the same result), in the form compilers reduce to an
- * add and its carry */
-static inline uint32_t imuq_ahrs_core_add_sat(uint32_t a, uint32_t b)
-{
-    uint32_t s = a + b;
-    return s < a ? UINT32_MAX : s;
-}
 static inline int imuq_ahrs_core_tick(imuq_ahrs_core_t *c, uint32_t fl, uint32_t dt_us, int accel_ok)
 {
     int end = 0;
-    c->sub_time = imuq_ahrs_core_add_sat(c->sub_time, dt_us);
+    c->sub_time = fx_add_sat32(c->sub_time, dt_us);
     c->sub_n++;
     if (accel_ok) c->sub_na++;
     c->sub_flags = (uint16_t)(c->sub_flags | (fl & 0xFFFFu));
     c->est_n++;
     if (c->sub_time >= c->sub_us || c->sub_n >= IMUQ_AHRS_SUB_MAX_SAMPLES) {
         end = IMUQ_AHRS_END_SUB;
-        c->est_time = imuq_ahrs_core_add_sat(c->est_time, c->sub_time);
+        c->est_time = fx_add_sat32(c->est_time, c->sub_time);
         if (c->est_time >= c->est_us || c->est_n + IMUQ_AHRS_SUB_MAX_SAMPLES > IMUQ_AHRS_EST_MAX_SAMPLES) {
             end |= IMUQ_AHRS_END_EST;
         }

@@ -901,12 +901,11 @@ HOT uint32_t update(imuq_ahrs_f32_t *f, sample_f32_t *s, uint32_t dt_us, uint32_
 /* SI input (in its own frame): g clipped to the range's full scale, a finite and below 1e6 g (a NaN or an
  * infinity fails the comparison; as ahrs_q16.c, clamped to +-16 g); returns 0 when the gyro is not finite (the
  * sample is ignored), else 1 */
-#if IMUQ_F32_SOFT
 #define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
+#if IMUQ_F32_SOFT
 #define CLIP_G3() do { for (i = 0; i < 3; i++) CLIP_G(i); } while (0)
 #define SI_PHASE PHASE
 #else /* on an FPU in line and written out: the sample in registers */
-#define CLIP_G(i) do { if (g[i] >= fs) { g[i] = fs; sat = 1; } if (g[i] <= -fs) { g[i] = -fs; sat = 1; } } while (0)
 #define CLIP_G3() do { CLIP_G(0); CLIP_G(1); CLIP_G(2); } while (0)
 #define SI_PHASE HOT
 #endif

@@ -153,10 +153,12 @@ FX_INLINE int32_t fx_mulr(int32_t a, int32_t b, unsigned n)
     return neg ? -(int32_t)r : (int32_t)r;
 }
 
-/* min(a + b, limit) for a <= limit, without wrapping (e.g. a time span that saturates). */
-FX_INLINE uint32_t fx_add_upto(uint32_t a, uint32_t b, uint32_t limit)
+/* min(a + b, UINT32_MAX) without wrapping (a time span that saturates), in the form compilers reduce to an add and
+ * its carry. */
+FX_INLINE uint32_t fx_add_sat32(uint32_t a, uint32_t b)
 {
-    return b >= limit || a >= limit - b ? limit : a + b;
+    const uint32_t s = a + b;
+    return s < a ? UINT32_MAX : s;
 }
 
 /* Saturate a 64-bit value to int32. */

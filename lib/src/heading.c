@@ -2,6 +2,7 @@
  * machine (heading.h), the magnetometer's dt. */
 #include <stddef.h>
 #include "heading_core.h"
+#include "fixed.h"
 
 const imuq_heading_settings_t imuq_heading_settings_default_value = IMUQ_HEADING_SETTINGS_DEFAULT;
 
@@ -60,11 +61,10 @@ void imuq_heading_core_init(imuq_heading_core_t *c, const imuq_heading_settings_
     c->hd_tol13 = rad13_of(s->heading_tol_mdeg);
 }
 
-static uint32_t add_sat(uint32_t a, uint32_t b) { return a > UINT32_MAX - b ? UINT32_MAX : a + b; }
 
 uint32_t imuq_heading_core_dt(imuq_heading_core_t *c, uint32_t dt_us, uint32_t *flags)
 {
-    uint32_t dt = add_sat(c->pend_us, dt_us);
+    uint32_t dt = fx_add_sat32(c->pend_us, dt_us);
     c->pend_us = 0u;
     if (dt > MAX_DT_US) {
         dt = MAX_DT_US;
@@ -75,7 +75,7 @@ uint32_t imuq_heading_core_dt(imuq_heading_core_t *c, uint32_t dt_us, uint32_t *
 
 uint32_t imuq_heading_core_skip(imuq_heading_core_t *c, uint32_t dt_us)
 {
-    c->pend_us = add_sat(c->pend_us, dt_us);
+    c->pend_us = fx_add_sat32(c->pend_us, dt_us);
     c->flags = (uint16_t)((c->flags & (IMUQ_HEADING_FLAG_VALID | IMUQ_HEADING_FLAG_DISTURBED | IMUQ_HEADING_REACQUIRE)) |
                           IMUQ_HEADING_FLAG_REJECTED);
     return c->flags & IMUQ_HEADING_PUBLIC;
@@ -98,7 +98,7 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
     unsigned act = 0u;
     uint32_t f = *flags;
     if (in_ref) {
-        c->und_us = add_sat(c->und_us, dt);
+        c->und_us = fx_add_sat32(c->und_us, dt);
         if (c->und_us >= (uint32_t)c->und_set_cs * 10000u) {
             f &= ~IMUQ_HEADING_FLAG_DISTURBED;
             act |= IMUQ_HEADING_DO_REF;
@@ -111,7 +111,7 @@ unsigned imuq_heading_core_step(imuq_heading_core_t *c, int in_ref, int in_cand,
         /* evidence for a new field only while the reference is rejected (else a disturbance that keeps the
          * norm and dip would be taken at once on the undisturbed time before it) */
         if (!(f & IMUQ_HEADING_FLAG_DISTURBED)) c->cand_us = 0u;
-        else if (turning || !(f & IMUQ_HEADING_FLAG_VALID)) c->cand_us = add_sat(c->cand_us, dt);
+        else if (turning || !(f & IMUQ_HEADING_FLAG_VALID)) c->cand_us = fx_add_sat32(c->cand_us, dt);
         /* (the first field needs no turning: there is nothing else to go by, and a body that never turns fast,
          * a vehicle, a hovering drone, would never have a heading) */
         act |= IMUQ_HEADING_DO_CAND;

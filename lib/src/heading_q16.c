@@ -452,7 +452,7 @@ size_t imuq_heading_run_q16(imuq_ahrs_q16_t *f, imuq_heading_q16_t *h, const int
         g.x = in[6 * i]; g.y = in[6 * i + 1]; g.z = in[6 * i + 2];
         a.x = in[6 * i + 3]; a.y = in[6 * i + 4]; a.z = in[6 * i + 5];
         fl = imuq_ahrs_update_q16(f, g, a, dt_us[i]);
-        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_upto(mdt, dt_us[i], UINT32_MAX));
+        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_sat32(mdt, dt_us[i]));
         run_out(h, f, i, fl, out_q16, out_flags, out_hflags);
     }
     return n;
@@ -465,7 +465,7 @@ size_t imuq_heading_run_raw_q16(imuq_ahrs_q16_t *f, imuq_heading_q16_t *h, const
     uint32_t mdt = 0u;
     for (size_t i = 0; i < n; i++) {
         const uint32_t fl = imuq_ahrs_update_raw_q16(f, imuq_raw_from_counts(&raw[6 * i]), dt_us[i]);
-        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_upto(mdt, dt_us[i], UINT32_MAX));
+        mdt = run_mag(h, f, mag, mag_ok, i, fx_add_sat32(mdt, dt_us[i]));
         run_out(h, f, i, fl, out_q16, out_flags, out_hflags);
     }
     return n;
