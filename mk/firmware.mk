@@ -24,7 +24,7 @@ FW_MAG_DIST := -DSIM_MAG_DIST_ON_MS=16000u -DSIM_MAG_DIST_OFF_MS=20000u
 # The firmware's magnetometer support (FW_MAG, firmware/app/app.h): on qemu-m3 in every image (the 6-axis test
 # images find no chip on the bus: SIM_MAG=0); on qemu-m0 in the 9-axis images (imuq-mag, imuq-magsat), linked on the
 # product's 32 KB / 6 KB memory map like every qemu-m0 image (the link fails beyond it; docs/FIRMWARE.md, Sizes),
-# while its product and 6-axis images are built without it (FW_MAG=0: the 9-axis images have 16 B to spare, the
+# while its product and 6-axis images are built without it (FW_MAG=0: the 9-axis images have ~200 B to spare, the
 # benchmark image's measuring code would not fit beside the heading).
 FW_MAGDEF_qemu-m3 :=
 FW_MAGDEF_qemu-m0 := -DFW_MAG=0
